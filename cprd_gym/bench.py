@@ -1,0 +1,131 @@
+"""Speed benchmark: the compiled kernel (and the env, when available) next to the plain-C limit.
+
+Run ``python -m cprd_gym.bench``. It compiles ``shared/bench/limit.c`` with
+``gcc -O2 -march=native`` in the same invocation, runs it, and prints ns per 10 kHz substep for one
+system, per system in a batch of 64, a pure-numpy loop of the same model, and the ratios to C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import kernel as K
+from .disturbances import Disturbance
+from .dynamics import forward_acceleration
+from .kinematics import jacobian, motor_angles
+from .params import CPRDParams
+from .simulator import build_system
+from .trajectory import paper_line
+
+
+def find_limit_c() -> Path | None:
+    """``shared/bench/limit.c`` beside the repository (or $CPRD_LIMIT_C)."""
+    env = os.environ.get("CPRD_LIMIT_C")
+    candidates = [Path(env)] if env else []
+    here = Path(__file__).resolve()
+    candidates += [parent / "shared" / "bench" / "limit.c" for parent in here.parents]
+    return next((c for c in candidates if c.is_file()), None)
+
+
+def c_limit_ns(source: Path | None = None) -> float | None:
+    """Compile and run the C loop; ns per substep, or None when gcc or the source is missing."""
+    source = source or find_limit_c()
+    if source is None or shutil.which("gcc") is None:
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = Path(tmp) / "limit"
+        subprocess.run(["gcc", "-O2", "-march=native", str(source), "-o", str(exe), "-lm"], check=True)
+        out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
+    match = re.search(r"([0-9.]+) ns/substep", out)
+    return float(match.group(1)) if match else None
+
+
+def _system(params: CPRDParams):
+    # A long hold-then-line reference and the paper's wind, as in the C loop (which holds still).
+    return build_system(params, paper_line(duration=1e6), Disturbance.paper(), duration=1.0)
+
+
+def kernel_single_ns(params: CPRDParams, substeps_per_call: int = 100, total: int = 2_000_000) -> float:
+    s = _system(params)
+    z = np.zeros(3)
+    log = np.empty((0, K.NLOG))
+    args = (s.state, s.plant, s.ctrl, s.traj, s.spec, s.gust, z, z)
+    K.advance(*args, 1, s.aux, log, 1)  # compile / warm up
+    calls = max(1, total // substeps_per_call)
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        K.advance(*args, substeps_per_call, s.aux, log, 1)
+    return (time.perf_counter() - t0) / (calls * substeps_per_call) * 1e9
+
+
+def kernel_batch_ns(params: CPRDParams, batch: int = 64, substeps_per_call: int = 100, total: int = 2_000_000) -> float:
+    systems = [_system(params) for _ in range(batch)]
+    arrays = [np.stack([getattr(s, a) for s in systems]) for a in ("state", "plant", "ctrl", "traj", "spec", "gust")]
+    zero = np.zeros((batch, 3))
+    aux = np.zeros((batch, K.NA))
+    K.advance_batch(*arrays, zero, zero, 1, aux)
+    calls = max(1, total // (substeps_per_call * batch))
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        K.advance_batch(*arrays, zero, zero, substeps_per_call, aux)
+    return (time.perf_counter() - t0) / (calls * substeps_per_call * batch) * 1e9
+
+
+def numpy_loop_ns(params: CPRDParams, substeps: int = 2000) -> float:
+    """The same closed loop written with the plain numpy functions of the package."""
+    p = np.array([0.3, 1.8, -0.2])
+    v = np.zeros(3)
+    theta_ref = motor_angles(p, params)
+    t0 = time.perf_counter()
+    for i in range(substeps):
+        t = i * params.dt
+        wind = np.array([100.0 * (np.sin(4 * np.pi * t) + np.sin(32 * np.pi * t)), 0.0, 0.0])
+        theta_dot = jacobian(p, params) @ v
+        u = np.clip(
+            params.K_lp * (theta_ref - motor_angles(p, params)) - params.K_lv * theta_dot, -params.u_max, params.u_max
+        )
+        v = v + forward_acceleration(p, v, u, wind, params) * params.dt
+        p = p + v * params.dt
+    return (time.perf_counter() - t0) / substeps * 1e9
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--substeps", type=int, default=2_000_000, help="substeps timed per measurement")
+    parser.add_argument("--no-env", action="store_true", help="skip the Gymnasium env measurements")
+    args = parser.parse_args(argv)
+    params = CPRDParams(u_max=48.0)  # the C loop's limit, so that neither saturates differently
+    c_ns = c_limit_ns()
+    rows = [
+        ("kernel, 1 system, 100 substeps/call", kernel_single_ns(params, total=args.substeps)),
+        ("kernel, batch of 64, per system", kernel_batch_ns(params, total=args.substeps)),
+        ("pure numpy loop", numpy_loop_ns(params)),
+    ]
+    print(
+        f"C limit (gcc -O2 -march=native): {c_ns:.1f} ns/substep"
+        if c_ns
+        else "C limit: unavailable (no gcc or limit.c)"
+    )
+    print(f"{'what':45s} {'ns/substep':>12s} {'x C':>8s}")
+    for name, ns in rows:
+        ratio = f"{ns / c_ns:8.2f}" if c_ns else "     n/a"
+        print(f"{name:45s} {ns:12.1f} {ratio}")
+    if not args.no_env:
+        try:
+            from .env_bench import print_env_bench
+        except ImportError:
+            return
+        print_env_bench(c_ns)
+
+
+if __name__ == "__main__":
+    main()

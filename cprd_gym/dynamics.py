@@ -1,0 +1,107 @@
+"""Motor and load dynamics (2.8)-(2.18), plain numpy, one state at a time.
+
+This is the readable reference; the compiled kernel implements the same equations and is tested
+against it. Sign conventions (``MODEL.md``): z up, gravity ``g_vec = (0, 0, -g)``, the wind ``W`` is a
+force acting on the carrier, and ``F = m_c (p_ddot - g_vec) - W`` is the force the ropes must supply.
+
+The coupled acceleration is solved exactly. Substituting M_d = O_d F, O_d = diamond (J_d^T)^-1 and
+theta_ddot = J_d p_ddot + Jdot_d p_dot into (2.8) and multiplying by J_d^T / diamond gives the
+symmetric positive definite system
+
+    (m_c I + J_d^T diag(G_v / S_v) J_d / diamond) p_ddot
+        = J_d^T diag(1 / (diamond S_v)) (u - L_v theta_dot - G_v Jdot_d p_dot) + m_c g_vec + W,
+
+where G_v / S_v = J_r is the reflected rotor inertia. It never inverts J_d, so it stays well posed
+near the singular anchor plane (there the ropes simply lose vertical authority).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .kinematics import jacobian, jacobian_dot_p_dot, rope_lengths, unit_vectors
+from .params import ROPE_INCIDENCE, CPRDParams
+
+
+def gravity(params: CPRDParams) -> np.ndarray:
+    return np.array([0.0, 0.0, -params.g])
+
+
+def load_force(p_ddot: np.ndarray, wind: np.ndarray, params: CPRDParams) -> np.ndarray:
+    """F = m_c (p_ddot - g_vec) - W (2.11): the force the ropes must apply to the carrier [N]."""
+    return params.carrier_mass * (np.asarray(p_ddot) - gravity(params)) - np.asarray(wind)
+
+
+def torque_mapping(p: np.ndarray, params: CPRDParams, coupled: bool = True) -> np.ndarray:
+    """O_d = diamond (J_d^T)^-1 (2.17), or the diagonal O_d(+) (3.4) when ``coupled=False`` [m]."""
+    return params.load_share * np.linalg.inv(jacobian(p, params, coupled).T)
+
+
+def load_torque(p: np.ndarray, F: np.ndarray, params: CPRDParams, coupled: bool = True) -> np.ndarray:
+    """M_d = O_d F (2.16)-(2.18) [N m]."""
+    return torque_mapping(p, params, coupled) @ np.asarray(F)
+
+
+def rope_force_m(p: np.ndarray, F: np.ndarray, params: CPRDParams) -> float:
+    """F_m (2.13): the load force projected on the direction from the carrier to anchor M [N].
+
+    The paper writes ((d-x) F_x + (s-y) F_y + z F_z) / m with its z measured downward; with z up the
+    carrier-to-M direction is (d-x, s-y, -z) / m, which is what is computed here.
+    """
+    return float(-unit_vectors(p, params)[2] @ np.asarray(F))
+
+
+def segment_tensions(M_d: np.ndarray, params: CPRDParams) -> np.ndarray:
+    """Tensions of segments k, h, m, n [N] carried by the rope system for a motor load torque M_d.
+
+    Generalized rope forces f = -M_d / (diamond R) per motor, segment tensions T = C^T f; their
+    resultant on the carrier is -U^T T = F. A negative entry means that segment would have to push
+    (slack rope, outside the tension-feasible workspace).
+    """
+    f = -np.asarray(M_d) / (params.load_share * params.R)
+    return ROPE_INCIDENCE.T @ f
+
+
+def motor_voltage(
+    p: np.ndarray, p_dot: np.ndarray, p_ddot: np.ndarray, wind: np.ndarray, params: CPRDParams
+) -> np.ndarray:
+    """Inverse dynamics: u = G_v theta_ddot + L_v theta_dot + S_v O_d F (2.8), (2.18) [V]."""
+    J = jacobian(p, params)
+    theta_dot = J @ p_dot
+    theta_ddot = J @ p_ddot + jacobian_dot_p_dot(p, p_dot, params)
+    F = load_force(p_ddot, wind, params)
+    return params.G_v * theta_ddot + params.L_v * theta_dot + params.S_v * load_torque(p, F, params)
+
+
+def forward_acceleration(
+    p: np.ndarray, p_dot: np.ndarray, u: np.ndarray, wind: np.ndarray, params: CPRDParams
+) -> np.ndarray:
+    """p_ddot for applied voltages u, solving the coupled loop exactly (see module docstring)."""
+    J = jacobian(p, params)
+    theta_dot = J @ p_dot
+    jd = jacobian_dot_p_dot(p, p_dot, params)
+    share = params.load_share
+    M_eff = params.carrier_mass * np.eye(3) + J.T @ np.diag(params.G_v / params.S_v) @ J / share
+    drive = (np.asarray(u) - params.L_v * theta_dot - params.G_v * jd) / (share * params.S_v)
+    rhs = J.T @ drive + params.carrier_mass * gravity(params) + np.asarray(wind)
+    return np.linalg.solve(M_eff, rhs)
+
+
+def hold_voltage(p: np.ndarray, params: CPRDParams, wind: np.ndarray | None = None) -> np.ndarray:
+    """Static voltage that holds the carrier still at p against gravity (and a constant wind) [V]."""
+    w = np.zeros(3) if wind is None else np.asarray(wind)
+    return motor_voltage(p, np.zeros(3), np.zeros(3), w, params)
+
+
+__all__ = [
+    "forward_acceleration",
+    "gravity",
+    "hold_voltage",
+    "load_force",
+    "load_torque",
+    "motor_voltage",
+    "rope_force_m",
+    "rope_lengths",
+    "segment_tensions",
+    "torque_mapping",
+]

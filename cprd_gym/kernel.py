@@ -1,0 +1,618 @@
+"""Compiled 10 kHz closed loop: plant dynamics, reference frame, local PD, saturation and wind.
+
+Everything a substep needs is passed as flat float64 arrays whose layouts are defined below
+(``P_*`` plant, ``Q_*`` controller model, ``S_*`` state, ``A_*`` per-call outputs, ``LOG_*`` log
+channels). :func:`advance_batch` advances B independent systems by ``n_sub`` substeps in one call and
+allocates only a few scratch values per call, never per substep.
+
+The plant and the controller hold separate models of the rig: the plant is the truth, the
+controller's reference frame (inverse kinematics, Jacobian, nominal voltage) uses its own anchors,
+radii and motor constants, so calibration error can be simulated. Encoders measure the true motor
+angles plus a constant offset (set by homing at the start pose).
+
+Equations: see :mod:`cprd_gym.dynamics` (the numpy reference this kernel is tested against).
+Integration: semi-implicit Euler at dt, as in the paper's 10 kHz loop.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from .trajectory import SEGMENT_WIDTH
+
+
+def _layout(*names: tuple[str, int]) -> tuple[dict[str, slice | int], int]:
+    out: dict[str, slice | int] = {}
+    i = 0
+    for name, width in names:
+        out[name] = i if width == 1 else slice(i, i + width)
+        i += width
+    return out, i
+
+
+# Plant vector -------------------------------------------------------------------------------------
+PLANT, NP = _layout(
+    ("anchors", 12),
+    ("R", 3),
+    ("Gv", 3),
+    ("Lv", 3),
+    ("Sv", 3),
+    ("Rr", 3),
+    ("CE", 3),
+    ("mc", 1),
+    ("share", 1),
+    ("g", 1),
+    ("umax", 1),
+    ("dt", 1),
+    ("box", 3),
+    ("margin", 1),
+    ("z_min", 1),
+    ("det_min", 1),
+)
+# Controller (reference frame) vector ---------------------------------------------------------------
+CTRL, NQ = _layout(
+    ("anchors", 12),
+    ("R", 3),
+    ("Gv", 3),
+    ("Lv", 3),
+    ("Sv", 3),
+    ("mc", 1),
+    ("share", 1),
+    ("g", 1),
+    ("Kp", 3),
+    ("Kv", 3),
+    ("coupled", 1),
+    ("feedforward", 1),
+    ("offset", 3),
+)
+# State vector ------------------------------------------------------------------------------------
+STATE, NS = _layout(("p", 3), ("pd", 3), ("theta_ref", 3), ("step", 1), ("segment", 1), ("status", 1))
+# Per-call outputs --------------------------------------------------------------------------------
+AUX, NA = _layout(
+    ("p_ref", 3),
+    ("pd_ref", 3),
+    ("theta", 3),
+    ("theta_dot", 3),
+    ("theta_ref", 3),
+    ("theta_dot_ref", 3),
+    ("u", 3),
+    ("u_pd", 3),
+    ("sat_frac", 3),
+    ("mse", 1),
+    ("max_err", 1),
+    ("min_tension", 1),
+    ("slack_frac", 1),
+    ("energy", 1),
+    ("wind", 3),
+    ("motor_mse", 1),
+    ("substeps", 1),
+    ("status", 1),
+    ("u_nominal", 3),
+    ("tensions", 4),
+)
+# Log channels ------------------------------------------------------------------------------------
+LOG, NLOG = _layout(
+    ("t", 1),
+    ("p", 3),
+    ("p_ref", 3),
+    ("theta", 3),
+    ("theta_ref", 3),
+    ("theta_dot", 3),
+    ("theta_dot_ref", 3),
+    ("u", 3),
+    ("u_ref", 3),
+    ("F_m", 1),
+    ("wind", 3),
+    ("tensions", 4),
+    ("p_dot", 3),
+    ("p_dot_ref", 3),
+    ("u_pd", 3),
+    ("M_d", 3),
+    ("M_d_ref", 3),
+    ("F_m_ref", 1),
+)
+
+STATUS_OK, STATUS_NONFINITE, STATUS_LEFT_BOX, STATUS_ANCHOR_PLANE, STATUS_SINGULAR = 0, 1, 2, 3, 4
+STATUS_NAMES = {
+    STATUS_OK: "",
+    STATUS_NONFINITE: "non_finite_state",
+    STATUS_LEFT_BOX: "left_workspace",
+    STATUS_ANCHOR_PLANE: "near_anchor_plane",
+    STATUS_SINGULAR: "singular_pose",
+}
+
+# Integer offsets for numba (a slice's start), so the kernel reads named fields.
+_P_A, _P_R, _P_GV, _P_LV, _P_SV, _P_RR, _P_CE = (PLANT[k].start for k in ("anchors", "R", "Gv", "Lv", "Sv", "Rr", "CE"))
+_P_MC, _P_SH, _P_G, _P_UMAX, _P_DT = (PLANT[k] for k in ("mc", "share", "g", "umax", "dt"))
+_P_BOX, _P_MARGIN, _P_ZMIN, _P_DETMIN = PLANT["box"].start, PLANT["margin"], PLANT["z_min"], PLANT["det_min"]
+_Q_A, _Q_R, _Q_GV, _Q_LV, _Q_SV = (CTRL[k].start for k in ("anchors", "R", "Gv", "Lv", "Sv"))
+_Q_MC, _Q_SH, _Q_G, _Q_COUPLED, _Q_FF = (CTRL[k] for k in ("mc", "share", "g", "coupled", "feedforward"))
+_Q_KP, _Q_KV, _Q_OFF = CTRL["Kp"].start, CTRL["Kv"].start, CTRL["offset"].start
+_A = {k: (v.start if isinstance(v, slice) else v) for k, v in AUX.items()}
+_L = {k: (v.start if isinstance(v, slice) else v) for k, v in LOG.items()}
+A_P_REF, A_PD_REF, A_TH, A_THD, A_THR, A_THDR = (
+    _A[k] for k in ("p_ref", "pd_ref", "theta", "theta_dot", "theta_ref", "theta_dot_ref")
+)
+A_U, A_UPD, A_SAT, A_MSE, A_MAXE, A_MINT = (_A[k] for k in ("u", "u_pd", "sat_frac", "mse", "max_err", "min_tension"))
+A_SLACK, A_EN, A_W, A_MMSE, A_NSUB, A_STATUS, A_UNOM, A_T = (
+    _A[k] for k in ("slack_frac", "energy", "wind", "motor_mse", "substeps", "status", "u_nominal", "tensions")
+)
+L_T, L_P, L_PR, L_TH, L_THR, L_THD, L_THDR, L_U, L_UR, L_FM, L_W, L_TEN, L_PD, L_PDR, L_UPD = (
+    _L[k]
+    for k in (
+        "t",
+        "p",
+        "p_ref",
+        "theta",
+        "theta_ref",
+        "theta_dot",
+        "theta_dot_ref",
+        "u",
+        "u_ref",
+        "F_m",
+        "wind",
+        "tensions",
+        "p_dot",
+        "p_dot_ref",
+        "u_pd",
+    )
+)
+L_MD, L_MDR, L_FMR = _L["M_d"], _L["M_d_ref"], _L["F_m_ref"]
+SW = SEGMENT_WIDTH
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+def _segment(traj, hint, seg):
+    """Cache the constants of move ``hint``: t0, T, t_acc, length, v_max, a, unit direction, p0."""
+    base = 1 + hint * SW
+    dx, dy, dz = traj[base + 6] - traj[base + 3], traj[base + 7] - traj[base + 4], traj[base + 8] - traj[base + 5]
+    length = math.sqrt(dx * dx + dy * dy + dz * dz)
+    T, ta = traj[base + 1], traj[base + 2]
+    seg[0], seg[1], seg[2], seg[3] = traj[base], T, ta, length
+    seg[4] = length / (T - ta)
+    seg[5] = seg[4] / ta
+    inv = 1.0 / length if length > 0.0 else 0.0
+    seg[6], seg[7], seg[8] = dx * inv, dy * inv, dz * inv
+    seg[9], seg[10], seg[11] = traj[base + 3], traj[base + 4], traj[base + 5]
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+def _reference(t, traj, hint, seg, out):
+    """Trapezoidal reference at t: writes p, p_dot, p_ddot into out[0:9]; returns the segment hint."""
+    nseg = int(traj[0])
+    moved = False
+    while hint + 1 < nseg and t >= traj[1 + (hint + 1) * SW]:
+        hint += 1
+        moved = True
+    if moved:
+        _segment(traj, hint, seg)
+    T, ta, length, vmax, acc = seg[1], seg[2], seg[3], seg[4], seg[5]
+    tau = t - seg[0]
+    if tau < 0.0:
+        tau = 0.0
+    if tau > T:
+        tau = T
+    s = length
+    sd = 0.0
+    sdd = 0.0
+    if tau < ta:
+        s = 0.5 * acc * tau * tau
+        sd = acc * tau
+        sdd = acc
+    elif tau < T - ta:
+        s = 0.5 * acc * ta * ta + vmax * (tau - ta)
+        sd = vmax
+    elif tau < T:
+        r = T - tau
+        s = length - 0.5 * acc * r * r
+        sd = acc * r
+        sdd = -acc
+    for k in range(3):
+        out[k] = seg[9 + k] + s * seg[6 + k]
+        out[3 + k] = sd * seg[6 + k]
+        out[6 + k] = sdd * seg[6 + k]
+    return hint
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+def _geometry(p0, p1, p2, v0, v1, v2, vec, a0, r0, L, U, J, jd):
+    """Lengths, unit vectors, J = diag(1/R) C U and Jdot p_dot at p for velocity v.
+
+    Anchors start at vec[a0], radii at vec[r0]. Fills L (4), U (4x3), J (3x3), jd (3).
+    """
+    vv = v0 * v0 + v1 * v1 + v2 * v2
+    for j in range(4):
+        x = p0 - vec[a0 + 3 * j]
+        y = p1 - vec[a0 + 3 * j + 1]
+        z = p2 - vec[a0 + 3 * j + 2]
+        lj = math.sqrt(x * x + y * y + z * z)
+        il = 1.0 / lj
+        L[j] = lj
+        U[j, 0] = x * il
+        U[j, 1] = y * il
+        U[j, 2] = z * il
+        along = U[j, 0] * v0 + U[j, 1] * v1 + U[j, 2] * v2
+        U[j, 3] = (vv - along * along) * il  # column 3 holds the Jdot contribution of segment j
+        U[j, 4] = along  # column 4 holds L_dot_j
+    i1, i2, i3 = 1.0 / vec[r0], 1.0 / vec[r0 + 1], 1.0 / vec[r0 + 2]
+    for k in range(3):
+        hm = U[1, k] + U[2, k]
+        mn = U[2, k] + U[3, k]
+        J[0, k] = hm * i1
+        J[1, k] = mn * i2
+        J[2, k] = (U[0, k] + hm + U[3, k]) * i3
+    jd[0] = (U[1, 3] + U[2, 3]) * i1
+    jd[1] = (U[2, 3] + U[3, 3]) * i2
+    jd[2] = (U[0, 3] + U[1, 3] + U[2, 3] + U[3, 3]) * i3
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+def _lengths(p0, p1, p2, v0, v1, v2, vec, a0, L, Ld):
+    """Lengths L_j and their rates L_dot_j = u_j . v (all the coupled reference frame needs)."""
+    for j in range(4):
+        x = p0 - vec[a0 + 3 * j]
+        y = p1 - vec[a0 + 3 * j + 1]
+        z = p2 - vec[a0 + 3 * j + 2]
+        lj = math.sqrt(x * x + y * y + z * z)
+        L[j] = lj
+        Ld[j] = (x * v0 + y * v1 + z * v2) / lj
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+def _solve3(M, b, x):
+    """x = M^-1 b by cofactors (M 3x3, well conditioned in the workspace)."""
+    c00 = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
+    c01 = M[1, 2] * M[2, 0] - M[1, 0] * M[2, 2]
+    c02 = M[1, 0] * M[2, 1] - M[1, 1] * M[2, 0]
+    det = M[0, 0] * c00 + M[0, 1] * c01 + M[0, 2] * c02
+    idet = 1.0 / det
+    x[0] = (
+        c00 * b[0] + (M[0, 2] * M[2, 1] - M[0, 1] * M[2, 2]) * b[1] + (M[0, 1] * M[1, 2] - M[0, 2] * M[1, 1]) * b[2]
+    ) * idet
+    x[1] = (
+        c01 * b[0] + (M[0, 0] * M[2, 2] - M[0, 2] * M[2, 0]) * b[1] + (M[0, 2] * M[1, 0] - M[0, 0] * M[1, 2]) * b[2]
+    ) * idet
+    x[2] = (
+        c02 * b[0] + (M[0, 1] * M[2, 0] - M[0, 0] * M[2, 1]) * b[1] + (M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]) * b[2]
+    ) * idet
+    return det
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+def advance(state, plant, ctrl, traj, spec, gust, du, dth, n_sub, aux, log, log_every):
+    """Advance one system by up to ``n_sub`` substeps (stops early on a failure status).
+
+    :param state: (NS,) system state, updated in place.
+    :param plant, ctrl: (NP,), (NQ,) packed true plant and controller model.
+    :param traj: packed :class:`~cprd_gym.trajectory.Trajectory`.
+    :param spec, gust: packed disturbance (see :mod:`cprd_gym.disturbances`).
+    :param du: (3,) voltage residual added to the PD output before saturation [V].
+    :param dth: (3,) residual added to the PD's motor-angle reference [rad].
+    :param aux: (NA,) outputs of this call (last-substep values and chunk statistics).
+    :param log: (n_log, NLOG) log rows, one every ``log_every`` substeps; pass an empty (0, NLOG) array
+        to disable logging.
+    """
+    Lp = np.empty(4)
+    Up = np.empty((4, 5))
+    Jp = np.empty((3, 3))
+    jdp = np.empty(3)
+    Lq = np.empty(4)
+    Ldq = np.empty(4)
+    Uq = np.empty((4, 5))
+    Jq = np.empty((3, 3))
+    jdq = np.empty(3)
+    M = np.empty((3, 3))
+    b = np.empty(3)
+    acc = np.empty(3)
+    ref = np.empty(9)
+    seg = np.empty(12)
+    thr = np.empty(3)
+    thdr = np.empty(3)
+    unom = np.zeros(3)
+    mdn = np.zeros(3)
+    md = np.zeros(3)
+    u = np.empty(3)
+    upd = np.empty(3)
+    thd = np.empty(3)
+    th = np.empty(3)
+    ten = np.empty(4)
+    wind = np.empty(3)
+
+    dt = plant[_P_DT]
+    mc = plant[_P_MC]
+    share = plant[_P_SH]
+    g = plant[_P_G]
+    umax = plant[_P_UMAX]
+    coupled = ctrl[_Q_COUPLED] > 0.5
+    ff = ctrl[_Q_FF] > 0.5
+    n_log = log.shape[0]
+    do_nominal = ff or n_log > 0
+    has_sine = spec[10] > 0.5
+    n_gust = int(spec[9])
+    w1 = 2.0 * math.pi * spec[6]
+    w2 = 2.0 * math.pi * spec[7]
+    box_d, box_s, box_v = plant[_P_BOX], plant[_P_BOX + 1], plant[_P_BOX + 2]
+    margin = plant[_P_MARGIN]
+    z_min = plant[_P_ZMIN]
+
+    irq0, irq1, irq2 = 1.0 / ctrl[_Q_R], 1.0 / ctrl[_Q_R + 1], 1.0 / ctrl[_Q_R + 2]
+    ir0, ir1, ir2 = 1.0 / plant[_P_R], 1.0 / plant[_P_R + 1], 1.0 / plant[_P_R + 2]
+    jr = np.empty(3)  # reflected rotor inertia / share
+    drive = np.empty(3)  # 1 / (share S_v)
+    inv_sv = np.empty(3)
+    inv_rr = np.empty(3)
+    rope = np.empty(3)  # 1 / (share R)
+    for k in range(3):
+        jr[k] = plant[_P_GV + k] / plant[_P_SV + k] / share
+        drive[k] = 1.0 / (share * plant[_P_SV + k])
+        inv_sv[k] = 1.0 / plant[_P_SV + k]
+        inv_rr[k] = 1.0 / plant[_P_RR + k]
+        rope[k] = 1.0 / (share * plant[_P_R + k])
+
+    p0, p1, p2 = state[0], state[1], state[2]
+    v0, v1, v2 = state[3], state[4], state[5]
+    step = state[9]
+    hint = int(state[10])
+    status = int(state[11])
+    _segment(traj, hint, seg)
+
+    sat0 = 0.0
+    sat1 = 0.0
+    sat2 = 0.0
+    sq_sum = 0.0
+    max_err = 0.0
+    min_t = math.inf
+    slack = 0.0
+    energy = 0.0
+    mot_sq = 0.0
+    done = 0
+    fm = 0.0
+    for i in range(n_sub):
+        if status != 0:
+            break
+        t = step * dt
+        # Reference frame (controller's model) -----------------------------------------------------
+        hint = _reference(t, traj, hint, seg, ref)
+        if do_nominal or not coupled:
+            _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, _Q_A, _Q_R, Lq, Uq, Jq, jdq)
+            for j in range(4):
+                Ldq[j] = Uq[j, 4]
+        else:
+            _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, _Q_A, Lq, Ldq)
+        if coupled:
+            thr[0] = (Lq[1] + Lq[2]) * irq0
+            thr[1] = (Lq[2] + Lq[3]) * irq1
+            thr[2] = (Lq[0] + Lq[1] + Lq[2] + Lq[3]) * irq2
+            thdr[0] = (Ldq[1] + Ldq[2]) * irq0
+            thdr[1] = (Ldq[2] + Ldq[3]) * irq1
+            thdr[2] = (Ldq[0] + Ldq[1] + Ldq[2] + Ldq[3]) * irq2
+        else:
+            for k in range(3):
+                thr[k] = state[6 + k]
+                thdr[k] = Jq[k, k] * ref[3 + k]
+        if do_nominal:
+            share_q = ctrl[_Q_SH]
+            mcq = ctrl[_Q_MC]
+            f0 = mcq * ref[6]
+            f1 = mcq * ref[7]
+            f2 = mcq * (ref[8] + ctrl[_Q_G])
+            if coupled:
+                for k in range(3):
+                    for c in range(3):
+                        M[k, c] = Jq[c, k]  # J^T
+                b[0], b[1], b[2] = f0, f1, f2
+                _solve3(M, b, acc)
+                for k in range(3):
+                    thdd = Jq[k, 0] * ref[6] + Jq[k, 1] * ref[7] + Jq[k, 2] * ref[8] + jdq[k]
+                    mdn[k] = share_q * acc[k]
+                    unom[k] = ctrl[_Q_GV + k] * thdd + ctrl[_Q_LV + k] * thdr[k] + ctrl[_Q_SV + k] * mdn[k]
+            else:
+                fk = (f0, f1, f2)
+                for k in range(3):
+                    thdd = Jq[k, k] * ref[6 + k]
+                    mdn[k] = share_q * fk[k] / Jq[k, k]
+                    unom[k] = ctrl[_Q_GV + k] * thdd + ctrl[_Q_LV + k] * thdr[k] + ctrl[_Q_SV + k] * mdn[k]
+        # Plant geometry and measured motor state --------------------------------------------------
+        _geometry(p0, p1, p2, v0, v1, v2, plant, _P_A, _P_R, Lp, Up, Jp, jdp)
+        th[0] = (Lp[1] + Lp[2]) * ir0 + ctrl[_Q_OFF]
+        th[1] = (Lp[2] + Lp[3]) * ir1 + ctrl[_Q_OFF + 1]
+        th[2] = (Lp[0] + Lp[1] + Lp[2] + Lp[3]) * ir2 + ctrl[_Q_OFF + 2]
+        for k in range(3):
+            thd[k] = Jp[k, 0] * v0 + Jp[k, 1] * v1 + Jp[k, 2] * v2
+        # Local PD (2.19), residuals, saturation --------------------------------------------------
+        for k in range(3):
+            e = thr[k] + dth[k] - th[k]
+            mot_sq += e * e
+            upd[k] = ctrl[_Q_KP + k] * e + ctrl[_Q_KV + k] * (thdr[k] - thd[k])
+            if ff:
+                upd[k] += unom[k]
+            uk = upd[k] + du[k]
+            if uk > umax:
+                uk = umax
+            elif uk < -umax:
+                uk = -umax
+            u[k] = uk
+        sat0 += abs(u[0]) >= umax
+        sat1 += abs(u[1]) >= umax
+        sat2 += abs(u[2]) >= umax
+        # Disturbance -------------------------------------------------------------------------------
+        wind[0], wind[1], wind[2] = spec[0], spec[1], spec[2]
+        if has_sine:
+            sw = math.sin(w1 * t) + math.sin(w2 * t)
+            wind[0] += spec[3] * sw
+            wind[1] += spec[4] * sw
+            wind[2] += spec[5] * sw
+        if n_gust > 0:
+            kf = t / spec[8]
+            kg = int(kf)
+            if kg > n_gust - 2:
+                kg = n_gust - 2
+                kf = kg + 1.0
+            fr = kf - kg
+            for k in range(3):
+                wind[k] += gust[kg, k] * (1.0 - fr) + gust[kg + 1, k] * fr
+        # Coupled dynamics, solved exactly: (mc I + J^T diag(Jr/share) J) p_ddot = J^T drive + mc g + W
+        for k in range(3):
+            b[k] = (u[k] - plant[_P_LV + k] * thd[k] - plant[_P_GV + k] * jdp[k]) * drive[k]
+        for r in range(3):
+            for c in range(r, 3):
+                s_ = Jp[0, r] * Jp[0, c] * jr[0] + Jp[1, r] * Jp[1, c] * jr[1] + Jp[2, r] * Jp[2, c] * jr[2]
+                if r == c:
+                    s_ += mc
+                M[r, c] = s_
+                M[c, r] = s_
+        rhs0 = Jp[0, 0] * b[0] + Jp[1, 0] * b[1] + Jp[2, 0] * b[2] + wind[0]
+        rhs1 = Jp[0, 1] * b[0] + Jp[1, 1] * b[1] + Jp[2, 1] * b[2] + wind[1]
+        rhs2 = Jp[0, 2] * b[0] + Jp[1, 2] * b[1] + Jp[2, 2] * b[2] + wind[2] - mc * g
+        b[0], b[1], b[2] = rhs0, rhs1, rhs2
+        _solve3(M, b, acc)
+        # Rope tensions from the motor balance (2.8): M_d = (u - G_v theta_ddot - L_v theta_dot) / S_v
+        for k in range(3):
+            thdd = Jp[k, 0] * acc[0] + Jp[k, 1] * acc[1] + Jp[k, 2] * acc[2] + jdp[k]
+            md[k] = (u[k] - plant[_P_GV + k] * thdd - plant[_P_LV + k] * thd[k]) * inv_sv[k]
+            b[k] = -md[k] * rope[k]  # generalized rope force f_k
+        ten[0] = b[2]
+        ten[1] = b[0] + b[2]
+        ten[2] = b[0] + b[1] + b[2]
+        ten[3] = b[1] + b[2]
+        tmin = min(min(ten[0], ten[1]), min(ten[2], ten[3]))
+        if tmin < min_t:
+            min_t = tmin
+        if tmin < 0.0:
+            slack += 1.0
+        # Statistics --------------------------------------------------------------------------------
+        ex, ey, ez = p0 - ref[0], p1 - ref[1], p2 - ref[2]
+        e2 = ex * ex + ey * ey + ez * ez
+        sq_sum += e2
+        if e2 > max_err:
+            max_err = e2
+        for k in range(3):
+            energy += u[k] * (u[k] - plant[_P_CE + k] * thd[k]) * inv_rr[k]
+        if n_log > 0 and i % log_every == 0 and i // log_every < n_log:
+            row = log[i // log_every]
+            row[L_T] = t
+            fx = mc * acc[0] - wind[0]
+            fy = mc * acc[1] - wind[1]
+            fz = mc * (acc[2] + g) - wind[2]
+            fm = -(Up[2, 0] * fx + Up[2, 1] * fy + Up[2, 2] * fz)
+            row[L_FM] = fm
+            # F_m of the reference frame: nominal load force (no wind) on the model's m direction at p^o
+            mq = ctrl[_Q_MC]
+            row[L_FMR] = (
+                -(
+                    (ref[0] - ctrl[_Q_A + 6]) * mq * ref[6]
+                    + (ref[1] - ctrl[_Q_A + 7]) * mq * ref[7]
+                    + (ref[2] - ctrl[_Q_A + 8]) * mq * (ref[8] + ctrl[_Q_G])
+                )
+                / Lq[2]
+            )
+            for k in range(3):
+                row[L_P + k] = (p0, p1, p2)[k]
+                row[L_PR + k] = ref[k]
+                row[L_PD + k] = (v0, v1, v2)[k]
+                row[L_PDR + k] = ref[3 + k]
+                row[L_TH + k] = th[k]
+                row[L_THR + k] = thr[k] + dth[k]
+                row[L_THD + k] = thd[k]
+                row[L_THDR + k] = thdr[k]
+                row[L_U + k] = u[k]
+                row[L_UR + k] = unom[k]
+                row[L_UPD + k] = upd[k]
+                row[L_W + k] = wind[k]
+                row[L_MD + k] = md[k]
+                row[L_MDR + k] = mdn[k]
+            for j in range(4):
+                row[L_TEN + j] = ten[j]
+        # Integrate (semi-implicit Euler) and check the new state -----------------------------------
+        if not coupled:
+            for k in range(3):
+                state[6 + k] += thdr[k] * dt
+        v0 += acc[0] * dt
+        v1 += acc[1] * dt
+        v2 += acc[2] * dt
+        p0 += v0 * dt
+        p1 += v1 * dt
+        p2 += v2 * dt
+        step += 1.0
+        done += 1
+        det_j = (
+            Jp[0, 0] * (Jp[1, 1] * Jp[2, 2] - Jp[1, 2] * Jp[2, 1])
+            - Jp[0, 1] * (Jp[1, 0] * Jp[2, 2] - Jp[1, 2] * Jp[2, 0])
+            + Jp[0, 2] * (Jp[1, 0] * Jp[2, 1] - Jp[1, 1] * Jp[2, 0])
+        )
+        if not (
+            math.isfinite(p0)
+            and math.isfinite(p1)
+            and math.isfinite(p2)
+            and math.isfinite(v0)
+            and math.isfinite(v1)
+            and math.isfinite(v2)
+        ):
+            status = 1
+        elif p0 < margin or p0 > box_d - margin or p1 < margin or p1 > box_s - margin or p2 < -box_v + margin:
+            status = 2
+        elif p2 > -z_min:
+            status = 3
+        elif abs(det_j) < plant[_P_DETMIN]:
+            status = 4
+
+    if status == 0 or math.isfinite(p0 + p1 + p2 + v0 + v1 + v2):
+        state[0], state[1], state[2] = p0, p1, p2
+        state[3], state[4], state[5] = v0, v1, v2
+    state[9] = step
+    state[10] = hint
+    state[11] = status
+    n = max(done, 1)
+    for k in range(3):
+        aux[A_P_REF + k] = ref[k]
+        aux[A_PD_REF + k] = ref[3 + k]
+        aux[A_TH + k] = th[k]
+        aux[A_THD + k] = thd[k]
+        aux[A_THR + k] = thr[k] + dth[k]
+        aux[A_THDR + k] = thdr[k]
+        aux[A_U + k] = u[k]
+        aux[A_UPD + k] = upd[k]
+        aux[A_W + k] = wind[k]
+        aux[A_UNOM + k] = unom[k]
+    for j in range(4):
+        aux[A_T + j] = ten[j]
+    aux[A_SAT] = sat0 / n
+    aux[A_SAT + 1] = sat1 / n
+    aux[A_SAT + 2] = sat2 / n
+    aux[A_MSE] = sq_sum / n
+    aux[A_MAXE] = math.sqrt(max_err)
+    aux[A_MINT] = min_t
+    aux[A_SLACK] = slack / n
+    aux[A_EN] = energy * dt
+    aux[A_MMSE] = mot_sq / (3 * n)
+    aux[A_NSUB] = done
+    aux[A_STATUS] = status
+    _ = fm
+    return done
+
+
+NLOG_CONST = NLOG
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+def advance_batch(states, plants, ctrls, trajs, specs, gusts, du, dth, n_sub, aux):
+    """Advance B independent systems (row b of every array) by ``n_sub`` substeps each."""
+    empty_log = np.empty((0, NLOG_CONST))
+    for b in range(states.shape[0]):
+        advance(
+            states[b], plants[b], ctrls[b], trajs[b], specs[b], gusts[b], du[b], dth[b], n_sub, aux[b], empty_log, 1
+        )
+
+
+@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+def ar1_filter(noise, a, x0):
+    """x[0] = x0, x[k] = a x[k-1] + noise[k]: the Gauss-Markov recursion, compiled."""
+    x = np.empty_like(noise)
+    x[0] = x0
+    for k in range(1, noise.shape[0]):
+        for c in range(noise.shape[1]):
+            x[k, c] = a * x[k - 1, c] + noise[k, c]
+    return x

@@ -1,0 +1,215 @@
+"""Packing of parameters for the kernel, and the closed-loop runner that returns a log of arrays."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import kernel as K
+from .disturbances import Disturbance
+from .kinematics import motor_angles
+from .params import CPRDParams
+from .trajectory import Trajectory
+
+FRAMES = ("coupled", "uncoupled")
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """The paper's local PD (2.19) and its reference frame.
+
+    :param frame: ``"coupled"`` (Example 1: theta^o = IK(p^o), theta_dot^o = J_d p_dot^o) or
+        ``"uncoupled"`` (Example 2: theta_dot^o = J_d(+) p_dot^o integrated from theta(p_start)).
+    :param feedforward: add the nominal voltage u^o of the reference frame to the PD output
+        (PD + u^o, a stronger classical baseline than the paper's PD alone).
+    :param model: the rig as the controller believes it to be (anchors, radii, motor constants,
+        mass, gains); ``None`` means it knows the plant exactly, as in the paper.
+    """
+
+    frame: str = "coupled"
+    feedforward: bool = False
+    model: CPRDParams | None = None
+
+    def __post_init__(self) -> None:
+        if self.frame not in FRAMES:
+            raise ValueError(f"ControllerConfig.frame must be one of {FRAMES}, got {self.frame!r}")
+
+
+@dataclass(frozen=True)
+class Safety:
+    """When an episode is declared failed (see the kernel's status codes).
+
+    :param margin: the carrier must stay this far inside the box walls and floor [m].
+    :param z_min: the carrier must stay this far below the anchor plane z = 0 [m].
+    :param det_min: smallest allowed |det J_d| [1/m^3] (singular-pose guard).
+    """
+
+    margin: float = 0.0
+    z_min: float = 0.02
+    det_min: float = 1e-3
+
+
+def pack_plant(params: CPRDParams, safety: Safety = Safety()) -> np.ndarray:
+    out = np.zeros(K.NP)
+    out[K.PLANT["anchors"]] = params.anchors.ravel()
+    out[K.PLANT["R"]] = params.R
+    out[K.PLANT["Gv"]] = params.G_v
+    out[K.PLANT["Lv"]] = params.L_v
+    out[K.PLANT["Sv"]] = params.S_v
+    out[K.PLANT["Rr"]] = params.rotor_resistance
+    out[K.PLANT["CE"]] = params.back_emf
+    out[K.PLANT["mc"]] = params.carrier_mass
+    out[K.PLANT["share"]] = params.load_share
+    out[K.PLANT["g"]] = params.g
+    out[K.PLANT["umax"]] = params.u_max
+    out[K.PLANT["dt"]] = params.dt
+    out[K.PLANT["box"]] = (params.d, params.s, params.v)
+    out[K.PLANT["margin"]] = safety.margin
+    out[K.PLANT["z_min"]] = safety.z_min
+    out[K.PLANT["det_min"]] = safety.det_min
+    return out
+
+
+def pack_controller(model: CPRDParams, config: ControllerConfig, offset: np.ndarray | None = None) -> np.ndarray:
+    out = np.zeros(K.NQ)
+    out[K.CTRL["anchors"]] = model.anchors.ravel()
+    out[K.CTRL["R"]] = model.R
+    out[K.CTRL["Gv"]] = model.G_v
+    out[K.CTRL["Lv"]] = model.L_v
+    out[K.CTRL["Sv"]] = model.S_v
+    out[K.CTRL["mc"]] = model.carrier_mass
+    out[K.CTRL["share"]] = model.load_share
+    out[K.CTRL["g"]] = model.g
+    out[K.CTRL["Kp"]] = model.K_lp
+    out[K.CTRL["Kv"]] = model.K_lv
+    out[K.CTRL["coupled"]] = float(config.frame == "coupled")
+    out[K.CTRL["feedforward"]] = float(config.feedforward)
+    out[K.CTRL["offset"]] = np.zeros(3) if offset is None else offset
+    return out
+
+
+@dataclass
+class System:
+    """One packed closed-loop system, ready for :func:`cprd_gym.kernel.advance`.
+
+    Built by :func:`build_system`; ``state`` is mutated by the kernel.
+    """
+
+    state: np.ndarray
+    plant: np.ndarray
+    ctrl: np.ndarray
+    traj: np.ndarray
+    spec: np.ndarray
+    gust: np.ndarray
+    params: CPRDParams
+    model: CPRDParams
+    trajectory: Trajectory
+    disturbance: Disturbance
+    aux: np.ndarray = field(default_factory=lambda: np.zeros(K.NA))
+
+    @property
+    def t(self) -> float:
+        return float(self.state[K.STATE["step"]] * self.params.dt)
+
+    @property
+    def status(self) -> int:
+        return int(self.state[K.STATE["status"]])
+
+
+def build_system(
+    params: CPRDParams,
+    trajectory: Trajectory,
+    disturbance: Disturbance | None = None,
+    controller: ControllerConfig | None = None,
+    rng: np.random.Generator | None = None,
+    p0: np.ndarray | None = None,
+    safety: Safety = Safety(),
+    duration: float | None = None,
+) -> System:
+    """Pack a plant, its controller and one disturbance realisation; the carrier starts at rest.
+
+    :param p0: initial carrier position (default: the trajectory's start); must lie in the box.
+    :param rng: source of the gust realisation (needed only when the disturbance has gusts).
+    """
+    disturbance = Disturbance.none() if disturbance is None else disturbance
+    controller = ControllerConfig() if controller is None else controller
+    model = params if controller.model is None else controller.model
+    start = trajectory.start if p0 is None else np.asarray(p0, dtype=np.float64)
+    params.check_position(start, "p0")
+    # Homing: encoders are zeroed so that the measured angles at the start pose equal the model's.
+    offset = motor_angles(trajectory.start, model) - motor_angles(trajectory.start, params)
+    state = np.zeros(K.NS)
+    state[K.STATE["p"]] = start
+    state[K.STATE["theta_ref"]] = motor_angles(trajectory.start, model)
+    spec, gust = disturbance.sample(rng, trajectory.duration if duration is None else duration)
+    return System(
+        state=state,
+        plant=pack_plant(params, safety),
+        ctrl=pack_controller(model, controller, offset),
+        traj=trajectory.pack(),
+        spec=spec,
+        gust=gust,
+        params=params,
+        model=model,
+        trajectory=trajectory,
+        disturbance=disturbance,
+    )
+
+
+def log_to_dict(log: np.ndarray) -> dict[str, np.ndarray]:
+    """Split a kernel log into named arrays (time along axis 0)."""
+    out = {}
+    for name, idx in K.LOG.items():
+        out[name] = log[:, idx].copy()
+    return out
+
+
+def run(system: System, duration: float | None = None, log_every: int = 1) -> dict[str, np.ndarray]:
+    """Run a system closed loop (zero residuals) for ``duration`` s and return its log.
+
+    Keys: ``t`` (s), ``p``, ``p_ref``, ``p_dot``, ``p_dot_ref`` (m, m/s), ``theta``, ``theta_ref``,
+    ``theta_dot``, ``theta_dot_ref`` (rad, rad/s), ``u`` (applied, V), ``u_ref`` (nominal u^o, V),
+    ``u_pd`` (PD output before saturation, V), ``M_d`` / ``M_d_ref`` (motor load torque, real and of the
+    reference frame, N m), ``F_m`` / ``F_m_ref`` (N), ``wind`` (N), ``tensions`` (k, h, m, n; N),
+    ``status`` (kernel status code at the end) and ``saturated`` (boolean per motor).
+    """
+    duration = system.trajectory.duration if duration is None else float(duration)
+    n_sub = int(round(duration / system.params.dt))
+    if log_every < 1:
+        raise ValueError(f"log_every must be >= 1, got {log_every}")
+    log = np.full(((n_sub + log_every - 1) // log_every, K.NLOG), np.nan)
+    zero = np.zeros(3)
+    done = K.advance(
+        system.state,
+        system.plant,
+        system.ctrl,
+        system.traj,
+        system.spec,
+        system.gust,
+        zero,
+        zero,
+        n_sub,
+        system.aux,
+        log,
+        log_every,
+    )
+    out = log_to_dict(log[: (done + log_every - 1) // log_every])
+    out["saturated"] = np.abs(out["u"]) >= system.params.u_max
+    out["status"] = np.array(system.status)
+    return out
+
+
+def simulate(
+    params: CPRDParams,
+    trajectory: Trajectory,
+    disturbance: Disturbance | None = None,
+    controller: ControllerConfig | None = None,
+    rng: np.random.Generator | None = None,
+    log_every: int = 1,
+    duration: float | None = None,
+    safety: Safety = Safety(),
+) -> dict[str, np.ndarray]:
+    """Build and run one closed loop: the convenience entry point of the physics package."""
+    system = build_system(params, trajectory, disturbance, controller, rng, safety=safety, duration=duration)
+    return run(system, duration, log_every)
