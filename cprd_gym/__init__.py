@@ -7,7 +7,36 @@ from .trajectory import Move, Trajectory, paper_line, random_point_to_point
 
 __version__ = "0.1.0"
 
+ENV_IDS = {
+    "CPRD-v0": "default",
+    "CPRD-Paper1-v0": "paper1",
+    "CPRD-Paper2-v0": "paper2",
+    "CPRD-Saturating-v0": "saturating",
+}
+
+
+def _register() -> None:
+    import gymnasium as gym
+
+    from .scenarios import SCENARIOS
+
+    for env_id, key in ENV_IDS.items():
+        if env_id in gym.registry:
+            continue
+        steps = round(SCENARIOS[key].duration / 0.01)
+        gym.register(
+            id=env_id,
+            entry_point="cprd_gym.env:CPRDEnv",
+            vector_entry_point="cprd_gym.vector:CPRDVectorEnv",
+            max_episode_steps=steps,
+            kwargs={"scenario": key},
+        )
+
+
+_register()
+
 __all__ = [
+    "ENV_IDS",
     "CPRDParams",
     "ControllerConfig",
     "Disturbance",

@@ -36,17 +36,21 @@ def find_limit_c() -> Path | None:
     return next((c for c in candidates if c.is_file()), None)
 
 
-def c_limit_ns(source: Path | None = None) -> float | None:
-    """Compile and run the C loop; ns per substep, or None when gcc or the source is missing."""
+def c_limit_ns(source: Path | None = None, repeats: int = 3) -> float | None:
+    """Compile and run the C loop (best of ``repeats``); ns per substep, or None without gcc or source."""
     source = source or find_limit_c()
     if source is None or shutil.which("gcc") is None:
         return None
     with tempfile.TemporaryDirectory() as tmp:
         exe = Path(tmp) / "limit"
         subprocess.run(["gcc", "-O2", "-march=native", str(source), "-o", str(exe), "-lm"], check=True)
-        out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
-    match = re.search(r"([0-9.]+) ns/substep", out)
-    return float(match.group(1)) if match else None
+        times = []
+        for _ in range(repeats):
+            out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
+            match = re.search(r"([0-9.]+) ns/substep", out)
+            if match:
+                times.append(float(match.group(1)))
+    return min(times) if times else None
 
 
 def _system(params: CPRDParams):
@@ -54,30 +58,47 @@ def _system(params: CPRDParams):
     return build_system(params, paper_line(duration=1e6), Disturbance.paper(), duration=1.0)
 
 
-def kernel_single_ns(params: CPRDParams, substeps_per_call: int = 100, total: int = 2_000_000) -> float:
+def _best_of(repeats: int, measure) -> float:
+    """Smallest of several timings: the least disturbed by other load on a shared machine."""
+    return min(measure() for _ in range(repeats))
+
+
+def kernel_single_ns(
+    params: CPRDParams, substeps_per_call: int = 100, total: int = 2_000_000, repeats: int = 3
+) -> float:
     s = _system(params)
     z = np.zeros(3)
     log = np.empty((0, K.NLOG))
-    args = (s.state, s.plant, s.ctrl, s.traj, s.spec, s.gust, z, z)
+    args = (s.state, s.plant, s.ctrl, s.traj, s.spec, s.gust, z, z, z)
     K.advance(*args, 1, s.aux, log, 1)  # compile / warm up
-    calls = max(1, total // substeps_per_call)
-    t0 = time.perf_counter()
-    for _ in range(calls):
-        K.advance(*args, substeps_per_call, s.aux, log, 1)
-    return (time.perf_counter() - t0) / (calls * substeps_per_call) * 1e9
+    calls = max(1, total // (substeps_per_call * repeats))
+
+    def measure() -> float:
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            K.advance(*args, substeps_per_call, s.aux, log, 1)
+        return (time.perf_counter() - t0) / (calls * substeps_per_call) * 1e9
+
+    return _best_of(repeats, measure)
 
 
-def kernel_batch_ns(params: CPRDParams, batch: int = 64, substeps_per_call: int = 100, total: int = 2_000_000) -> float:
+def kernel_batch_ns(
+    params: CPRDParams, batch: int = 64, substeps_per_call: int = 100, total: int = 2_000_000, repeats: int = 3
+) -> float:
     systems = [_system(params) for _ in range(batch)]
     arrays = [np.stack([getattr(s, a) for s in systems]) for a in ("state", "plant", "ctrl", "traj", "spec", "gust")]
     zero = np.zeros((batch, 3))
     aux = np.zeros((batch, K.NA))
-    K.advance_batch(*arrays, zero, zero, 1, aux)
-    calls = max(1, total // (substeps_per_call * batch))
-    t0 = time.perf_counter()
-    for _ in range(calls):
-        K.advance_batch(*arrays, zero, zero, substeps_per_call, aux)
-    return (time.perf_counter() - t0) / (calls * substeps_per_call * batch) * 1e9
+    K.advance_batch(*arrays, zero, zero, zero, 1, aux)
+    calls = max(1, total // (substeps_per_call * batch * repeats))
+
+    def measure() -> float:
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            K.advance_batch(*arrays, zero, zero, zero, substeps_per_call, aux)
+        return (time.perf_counter() - t0) / (calls * substeps_per_call * batch) * 1e9
+
+    return _best_of(repeats, measure)
 
 
 def numpy_loop_ns(params: CPRDParams, substeps: int = 2000) -> float:

@@ -105,3 +105,21 @@ __all__ = [
     "segment_tensions",
     "torque_mapping",
 ]
+
+
+def ideal_voltage_along(p: np.ndarray, p_dot: np.ndarray, p_ddot: np.ndarray, params: CPRDParams) -> np.ndarray:
+    """Voltage the ideal (model-exact, windless) system needs along a path, vectorised: (N, 3) -> (N, 3) [V].
+
+    Used to check that a reference is feasible, i.e. that |u^o| stays below u_max with a margin.
+    """
+    r = p[:, None, :] - params.anchors[None, :, :]  # (N, 4, 3)
+    L = np.linalg.norm(r, axis=2)
+    U = r / L[:, :, None]
+    J = np.einsum("ij,njk->nik", ROPE_INCIDENCE, U) / params.R[None, :, None]
+    theta_dot = np.einsum("nik,nk->ni", J, p_dot)
+    along = np.einsum("njk,nk->nj", U, p_dot)
+    jd = ((np.sum(p_dot**2, axis=1)[:, None] - along**2) / L) @ ROPE_INCIDENCE.T / params.R
+    theta_ddot = np.einsum("nik,nk->ni", J, p_ddot) + jd
+    F = params.carrier_mass * (p_ddot - gravity(params))
+    M_d = params.load_share * np.linalg.solve(np.transpose(J, (0, 2, 1)), F[:, :, None])[:, :, 0]
+    return params.G_v * theta_ddot + params.L_v * theta_dot + params.S_v * M_d

@@ -21,7 +21,7 @@ import math
 import numpy as np
 from numba import njit
 
-from .trajectory import SEGMENT_WIDTH
+from .trajectory import MAX_SEGMENTS, SEGMENT_WIDTH
 
 
 def _layout(*names: tuple[str, int]) -> tuple[dict[str, slice | int], int]:
@@ -282,7 +282,7 @@ def _solve3(M, b, x):
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
-def advance(state, plant, ctrl, traj, spec, gust, du, dth, n_sub, aux, log, log_every):
+def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux, log, log_every):
     """Advance one system by up to ``n_sub`` substeps (stops early on a failure status).
 
     :param state: (NS,) system state, updated in place.
@@ -290,7 +290,9 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, n_sub, aux, log, log_
     :param traj: packed :class:`~cprd_gym.trajectory.Trajectory`.
     :param spec, gust: packed disturbance (see :mod:`cprd_gym.disturbances`).
     :param du: (3,) voltage residual added to the PD output before saturation [V].
-    :param dth: (3,) residual added to the PD's motor-angle reference [rad].
+    :param dth: (3,) residual added to the PD's motor-angle reference at the first substep [rad].
+    :param dth_rate: (3,) rate of that residual [rad/s]: it ramps as dth + dth_rate (t - t_start) and the
+        rate is added to the PD's velocity reference, so a changing residual is a consistent reference.
     :param aux: (NA,) outputs of this call (last-substep values and chunk statistics).
     :param log: (n_log, NLOG) log rows, one every ``log_every`` substeps; pass an empty (0, NLOG) array
         to disable logging.
@@ -376,12 +378,10 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, n_sub, aux, log, log_
         t = step * dt
         # Reference frame (controller's model) -----------------------------------------------------
         hint = _reference(t, traj, hint, seg, ref)
+        if coupled:
+            _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, _Q_A, Lq, Ldq)
         if do_nominal or not coupled:
             _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, _Q_A, _Q_R, Lq, Uq, Jq, jdq)
-            for j in range(4):
-                Ldq[j] = Uq[j, 4]
-        else:
-            _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, _Q_A, Lq, Ldq)
         if coupled:
             thr[0] = (Lq[1] + Lq[2]) * irq0
             thr[1] = (Lq[2] + Lq[3]) * irq1
@@ -424,9 +424,10 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, n_sub, aux, log, log_
             thd[k] = Jp[k, 0] * v0 + Jp[k, 1] * v1 + Jp[k, 2] * v2
         # Local PD (2.19), residuals, saturation --------------------------------------------------
         for k in range(3):
-            e = thr[k] + dth[k] - th[k]
-            mot_sq += e * e
-            upd[k] = ctrl[_Q_KP + k] * e + ctrl[_Q_KV + k] * (thdr[k] - thd[k])
+            e0 = thr[k] - th[k]
+            mot_sq += e0 * e0
+            e = e0 + dth[k] + dth_rate[k] * (i * dt)
+            upd[k] = ctrl[_Q_KP + k] * e + ctrl[_Q_KV + k] * (thdr[k] + dth_rate[k] - thd[k])
             if ff:
                 upd[k] += unom[k]
             uk = upd[k] + du[k]
@@ -515,7 +516,7 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, n_sub, aux, log, log_
                 row[L_PD + k] = (v0, v1, v2)[k]
                 row[L_PDR + k] = ref[3 + k]
                 row[L_TH + k] = th[k]
-                row[L_THR + k] = thr[k] + dth[k]
+                row[L_THR + k] = thr[k]
                 row[L_THD + k] = thd[k]
                 row[L_THDR + k] = thdr[k]
                 row[L_U + k] = u[k]
@@ -571,7 +572,7 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, n_sub, aux, log, log_
         aux[A_PD_REF + k] = ref[3 + k]
         aux[A_TH + k] = th[k]
         aux[A_THD + k] = thd[k]
-        aux[A_THR + k] = thr[k] + dth[k]
+        aux[A_THR + k] = thr[k]
         aux[A_THDR + k] = thdr[k]
         aux[A_U + k] = u[k]
         aux[A_UPD + k] = upd[k]
@@ -598,12 +599,24 @@ NLOG_CONST = NLOG
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
-def advance_batch(states, plants, ctrls, trajs, specs, gusts, du, dth, n_sub, aux):
+def advance_batch(states, plants, ctrls, trajs, specs, gusts, du, dth, dth_rate, n_sub, aux):
     """Advance B independent systems (row b of every array) by ``n_sub`` substeps each."""
     empty_log = np.empty((0, NLOG_CONST))
     for b in range(states.shape[0]):
         advance(
-            states[b], plants[b], ctrls[b], trajs[b], specs[b], gusts[b], du[b], dth[b], n_sub, aux[b], empty_log, 1
+            states[b],
+            plants[b],
+            ctrls[b],
+            trajs[b],
+            specs[b],
+            gusts[b],
+            du[b],
+            dth[b],
+            dth_rate[b],
+            n_sub,
+            aux[b],
+            empty_log,
+            1,
         )
 
 
@@ -616,3 +629,215 @@ def ar1_filter(noise, a, x0):
         for c in range(noise.shape[1]):
             x[k, c] = a * x[k - 1, c] + noise[k, c]
     return x
+
+
+# ==================================================================================================
+# Batched task step (observation, residuals, reward). It lives in this file on purpose: numba's
+# on-disk cache only watches the source file of each compiled function, so code that inlines the
+# kernel must sit in the kernel's file, or an edit here would leave a stale compiled copy behind.
+# ==================================================================================================
+# Observation scales: each entry is divided by its scale, then clipped to +-OBS_CLIP.
+E_POS, E_VEL, E_TH, E_THD = 0.05, 0.2, 0.01, 0.1
+E_VREF, E_PREVIEW1, E_PREVIEW2, E_WIND = 0.5, 0.05, 0.15, 100.0
+OBS_CLIP = 10.0
+
+_S_STEP = STATE["step"]
+_S_STATUS = STATE["status"]
+_P_DT = PLANT["dt"]
+_P_UMAX = PLANT["umax"]
+_P_BOX = PLANT["box"].start
+
+
+@njit(cache=True, error_model="numpy")
+def _reference_at(traj, t, out):
+    seg = np.empty(12)
+    hint = 0
+    nseg = int(traj[0])
+    while hint + 1 < nseg and t >= traj[1 + (hint + 1) * SW]:
+        hint += 1
+    _segment(traj, hint, seg)
+    _reference(t, traj, hint, seg, out)
+
+
+@njit(cache=True, error_model="numpy")
+def _observe(states, plants, trajs, aux, residual, noise, steps, pos_noise, vel_noise, duration, privileged, out):
+    ref1 = np.empty(9)
+    ref2 = np.empty(9)
+    for b in range(out.shape[0]):
+        st = states[b]
+        ax = aux[b]
+        pl = plants[b]
+        o = out[b]
+        t = st[_S_STEP] * pl[_P_DT]
+        _reference_at(trajs[b], t + 0.1, ref1)
+        _reference_at(trajs[b], t + 0.3, ref2)
+        umax = pl[_P_UMAX]
+        box0 = _P_BOX
+        j = min(steps[b], noise.shape[1] - 1)
+        for k in range(3):
+            p_meas = st[k] + pos_noise * noise[b, j, k]
+            v_meas = st[3 + k] + vel_noise * noise[b, j, 3 + k]
+            half = 0.5 * pl[box0 + k]
+            centre = half if k < 2 else -half
+            o[k] = (p_meas - ax[A_P_REF + k]) / E_POS
+            o[3 + k] = (v_meas - ax[A_PD_REF + k]) / E_VEL
+            o[6 + k] = (ax[A_TH + k] - ax[A_THR + k]) / E_TH
+            o[9 + k] = (ax[A_THD + k] - ax[A_THDR + k]) / E_THD
+            o[12 + k] = (ax[A_P_REF + k] - centre) / half
+            o[15 + k] = ax[A_PD_REF + k] / E_VREF
+            o[18 + k] = (ref1[k] - ax[A_P_REF + k]) / E_PREVIEW1
+            o[21 + k] = (ref2[k] - ax[A_P_REF + k]) / E_PREVIEW2
+            o[24 + k] = ax[A_UPD + k] / umax
+            o[27 + k] = ax[A_SAT + k]
+            o[30 + k] = residual[b, k]
+            if privileged:
+                o[34 + k] = ax[A_W + k] / E_WIND
+        o[33] = min(t / duration, 1.0)
+        for j in range(o.shape[0]):
+            v = o[j]
+            if not math.isfinite(v):
+                o[j] = 0.0
+            elif v > OBS_CLIP:
+                o[j] = OBS_CLIP
+            elif v < -OBS_CLIP:
+                o[j] = -OBS_CLIP
+
+
+# Column layout of TaskBatch.mem: one contiguous row per system, so that a step is one cheap call.
+MEM, MEM_WIDTH = _layout(
+    ("state", NS),
+    ("plant", NP),
+    ("ctrl", NQ),
+    ("traj", 1 + MAX_SEGMENTS * SW),
+    ("spec", 11),
+    ("aux", NA),
+    ("du", 3),
+    ("dth", 3),
+    ("dth_rate", 3),
+    ("residual", 3),
+    ("prev_action", 3),
+)
+_M = {k: (v.start, v.stop) for k, v in MEM.items()}
+M_S0, M_S1 = _M["state"]
+M_P0, M_P1 = _M["plant"]
+M_Q0, M_Q1 = _M["ctrl"]
+M_T0, M_T1 = _M["traj"]
+M_W0, M_W1 = _M["spec"]
+M_A0, M_A1 = _M["aux"]
+M_DU, M_DTH, M_RATE, M_RES, M_PREV = (
+    _M["du"][0],
+    _M["dth"][0],
+    _M["dth_rate"][0],
+    _M["residual"][0],
+    _M["prev_action"][0],
+)
+# Layout of the per-batch configuration vector.
+CFG, CFG_WIDTH = _layout(
+    ("voltage_mode", 1),
+    ("alpha", 1),
+    ("period", 1),
+    ("n_sub", 1),
+    ("num", 1),
+    ("shadow", 1),
+    ("pos_noise", 1),
+    ("vel_noise", 1),
+    ("duration", 1),
+    ("privileged", 1),
+    ("bound", 3),
+    ("weights", 6),
+)
+
+
+@njit(cache=True, error_model="numpy")
+def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, reward):
+    """One agent step for every system: actions -> residuals -> kernel -> observation and reward.
+
+    Returns False (changing nothing) when an action is not finite.
+    """
+    voltage_mode = cfg[0] > 0.5
+    alpha, period = cfg[1], cfg[2]
+    n_sub, num = int(cfg[3]), int(cfg[4])
+    shadow = cfg[5] > 0.5
+    w_track, e_scale, w_effort, w_rate, w_sat, w_fail = cfg[13], cfg[14], cfg[15], cfg[16], cfg[17], cfg[18]
+    for b in range(num):
+        for k in range(3):
+            if not math.isfinite(actions[b, k]):
+                return False
+    for b in range(num):
+        row = mem[b]
+        was_clipped = False
+        for k in range(3):
+            a = actions[b, k]
+            if a > 1.0:
+                a = 1.0
+                was_clipped = True
+            elif a < -1.0:
+                a = -1.0
+                was_clipped = True
+            actions[b, k] = a
+            res = row[M_RES + k]
+            new = res + alpha * (a - res)
+            if voltage_mode:
+                row[M_DU + k] = new * cfg[10 + k]
+            else:
+                row[M_DTH + k] = res * cfg[10 + k]
+                row[M_RATE + k] = (new - res) * cfg[10 + k] / period
+            row[M_RES + k] = new
+        clipped[b] += was_clipped
+    empty_log = np.empty((0, NLOG_CONST))
+    for b in range(mem.shape[0]):
+        row = mem[b]
+        advance(
+            row[M_S0:M_S1],
+            row[M_P0:M_P1],
+            row[M_Q0:M_Q1],
+            row[M_T0:M_T1],
+            row[M_W0:M_W1],
+            gusts[b],
+            row[M_DU : M_DU + 3],
+            row[M_DTH : M_DTH + 3],
+            row[M_RATE : M_RATE + 3],
+            n_sub,
+            row[M_A0:M_A1],
+            empty_log,
+            1,
+        )
+    for b in range(num):
+        steps[b] += 1
+    _observe(
+        mem[:num, M_S0:M_S1],
+        mem[:num, M_P0:M_P1],
+        mem[:num, M_T0:M_T1],
+        mem[:num, M_A0:M_A1],
+        mem[:num, M_RES : M_RES + 3],
+        noise,
+        steps,
+        cfg[6],
+        cfg[7],
+        cfg[8],
+        cfg[9] > 0.5,
+        obs,
+    )
+    for b in range(num):
+        row = mem[b]
+        track = -w_track * math.log1p(math.sqrt(row[M_A0 + A_MSE]) / e_scale)
+        improvement = 0.0
+        if shadow:
+            improvement = w_track * math.log1p(math.sqrt(mem[num + b, M_A0 + A_MSE]) / e_scale) + track
+            track = 0.0
+        effort = 0.0
+        rate = 0.0
+        for k in range(3):
+            effort += actions[b, k] * actions[b, k]
+            d = actions[b, k] - row[M_PREV + k]
+            rate += d * d
+            row[M_PREV + k] = actions[b, k]
+        sat = (row[M_A0 + A_SAT] + row[M_A0 + A_SAT + 1] + row[M_A0 + A_SAT + 2]) / 3.0
+        terms[b, 0] = track
+        terms[b, 1] = improvement
+        terms[b, 2] = -w_effort * effort / 3.0
+        terms[b, 3] = -w_rate * rate / 3.0
+        terms[b, 4] = -w_sat * sat
+        terms[b, 5] = -w_fail if row[M_S0 + _S_STATUS] != 0.0 else 0.0
+        reward[b] = terms[b, 0] + terms[b, 1] + terms[b, 2] + terms[b, 3] + terms[b, 4] + terms[b, 5]
+    return True

@@ -189,6 +189,7 @@ def run(system: System, duration: float | None = None, log_every: int = 1) -> di
         system.gust,
         zero,
         zero,
+        zero,
         n_sub,
         system.aux,
         log,

@@ -181,4 +181,4 @@ def random_point_to_point(
         moves.append(Move(tuple(p), tuple(target), t, move_time, move_time / 4))
         t += move_time + rng.uniform(*hold)
         p = target
-    return Trajectory(moves, max(duration, moves[0].t0 + moves[0].duration))
+    return Trajectory(moves, max(duration, moves[-1].t0 + moves[-1].duration))

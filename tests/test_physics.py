@@ -160,6 +160,7 @@ def _one_substep(p, v, theta_ref_offset=(0.0, 0.0, 0.0), wind=(0.0, 0.0, 0.0)):
         system.gust,
         z,
         np.asarray(theta_ref_offset, dtype=float),
+        z,
         1,
         system.aux,
         log,
@@ -222,11 +223,12 @@ def test_batch_kernel_equals_single_kernel():
     ]
     arrays = [np.stack([getattr(s, a) for s in systems]) for a in ("state", "plant", "ctrl", "traj", "spec", "gust")]
     rng = np.random.default_rng(0)
-    du, dth = rng.normal(size=(3, 3)), rng.normal(size=(3, 3)) * 1e-3
+    du, dth, rate = rng.normal(size=(3, 3)), rng.normal(size=(3, 3)) * 1e-3, rng.normal(size=(3, 3)) * 1e-2
     aux = np.zeros((3, K.NA))
-    K.advance_batch(*arrays, du, dth, 500, aux)
+    K.advance_batch(*arrays, du, dth, rate, 500, aux)
+    empty = np.empty((0, K.NLOG))
     for i, s in enumerate(systems):
-        K.advance(s.state, s.plant, s.ctrl, s.traj, s.spec, s.gust, du[i], dth[i], 500, s.aux, np.empty((0, K.NLOG)), 1)
+        K.advance(s.state, s.plant, s.ctrl, s.traj, s.spec, s.gust, du[i], dth[i], rate[i], 500, s.aux, empty, 1)
         np.testing.assert_array_equal(arrays[0][i], s.state)
         np.testing.assert_array_equal(aux[i], s.aux)
 

@@ -1,0 +1,20 @@
+default:
+  n_timesteps: 400000
+  n_envs: 16
+  policy: MlpPolicy
+  n_steps: 256
+  batch_size: 512
+  n_epochs: 10
+  learning_rate: 0.0003
+  gamma: 0.98
+  gae_lambda: 0.95
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: [256, 256]
+    log_std_init: -1.5
+  normalize: true
+  env_kwargs: {}
+  eval_freq: 40000
+  eval_episodes: 4
+  checkpoint_freq: 40000

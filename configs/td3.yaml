@@ -1,0 +1,19 @@
+default:
+  n_timesteps: 120000
+  n_envs: 8
+  policy: MlpPolicy
+  learning_rate: 0.0007
+  buffer_size: 300000
+  learning_starts: 4000
+  batch_size: 256
+  tau: 0.01
+  gamma: 0.98
+  train_freq: 1
+  gradient_steps: 2
+  action_noise: {type: normal, sigma: 0.1}
+  policy_kwargs:
+    net_arch: [256, 256]
+  env_kwargs: {}
+  eval_freq: 20000
+  eval_episodes: 4
+  checkpoint_freq: 20000

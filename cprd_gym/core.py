@@ -1,0 +1,362 @@
+"""Batched task layer: N residual-control episodes stepped by one compiled kernel call.
+
+:class:`TaskBatch` owns the packed arrays of N systems (plus N PD-only shadow systems when the
+reward compares against PD), turns actions into residuals, steps the kernel, and computes
+observations, reward terms, termination and info. :class:`~cprd_gym.env.CPRDEnv` is this with N = 1,
+:class:`~cprd_gym.vector.CPRDVectorEnv` and the SB3 adapter use it with N > 1.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kernel as K
+from .disturbances import GUST_DT
+from .dynamics import ideal_voltage_along
+from .kernel import (
+    _S_STATUS,
+    _S_STEP,
+    CFG,
+    CFG_WIDTH,
+    E_POS,
+    E_PREVIEW1,
+    E_PREVIEW2,
+    E_TH,
+    E_THD,
+    E_VEL,
+    E_VREF,
+    E_WIND,
+    MEM,
+    MEM_WIDTH,
+    _observe,
+    _task_step,
+)
+from .kinematics import jacobian, motor_angles
+from .scenarios import SCENARIOS, Episode, Scenario, draw_episode
+from .simulator import Safety, build_system
+
+ACTION_MODES = ("setpoint", "voltage")
+REWARD_MODES = ("tracking", "pd_relative")
+TERM_NAMES = ("tracking", "improvement", "effort", "rate", "saturation", "failure")
+
+# Observation layout (name, size, meaning, unit, scale); the compiled _observe in kernel.py fills it.
+PREVIEW = (0.1, 0.3)
+OBS_FIELDS = (
+    ("pos_error", 3, "measured carrier position minus reference", "m", E_POS),
+    ("vel_error", 3, "measured carrier velocity minus reference", "m/s", E_VEL),
+    ("motor_error", 3, "motor angle minus PD reference theta^o", "rad", E_TH),
+    ("motor_rate_error", 3, "motor rate minus reference rate", "rad/s", E_THD),
+    ("ref_position", 3, "reference position, box centre = 0, walls = +-1", "-", 1.0),
+    ("ref_velocity", 3, "reference velocity", "m/s", E_VREF),
+    ("preview_0.1s", 3, "p^o(t + 0.1 s) - p^o(t)", "m", E_PREVIEW1),
+    ("preview_0.3s", 3, "p^o(t + 0.3 s) - p^o(t)", "m", E_PREVIEW2),
+    ("pd_command", 3, "PD output before residual and saturation, / u_max", "-", 1.0),
+    ("saturation", 3, "fraction of the last period each motor was saturated", "-", 1.0),
+    ("residual", 3, "current residual / its bound", "-", 1.0),
+    ("phase", 1, "t / episode duration", "-", 1.0),
+)
+PRIVILEGED_FIELD = ("wind", 3, "wind force on the carrier (privileged)", "N", E_WIND)
+OBS_DIM = sum(f[1] for f in OBS_FIELDS)
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the named reward terms (all terms are <= 0 except ``improvement``).
+
+    :param tracking: weight of -log(1 + e / error_scale), e the RMS Cartesian error over the period.
+    :param error_scale: error at which the tracking penalty is log 2 per unit weight [m].
+    :param effort: weight of -mean(a^2) (normalised residual).
+    :param rate: weight of -mean((a - a_prev)^2), against chattering.
+    :param saturation: weight of -mean fraction of the period the motors were saturated.
+    :param failure: penalty when the episode terminates on a failure.
+    """
+
+    tracking: float = 1.0
+    error_scale: float = 0.005
+    effort: float = 0.02
+    rate: float = 0.1
+    saturation: float = 1.0
+    failure: float = 50.0
+
+
+class TaskBatch:
+    """N residual-control episodes of one scenario, stepped together.
+
+    :param scenario: a :class:`Scenario` or the key of one in ``SCENARIOS``.
+    :param num: number of systems.
+    :param agent_period: seconds per agent step; a whole multiple of the physics dt.
+    :param action_mode: ``"setpoint"`` (residual added to the PD's motor-angle reference) or
+        ``"voltage"`` (residual added to the PD's voltage before saturation).
+    :param setpoint_bound: bound of the setpoint residual per motor [rad] (None: the scenario's).
+    :param voltage_bound: bound of the voltage residual [V].
+    :param residual_smoothing: time constant of the first-order filter between the agent's action
+        and the applied residual [s]; 0 applies the action directly. In setpoint mode the residual
+        also ramps linearly across each period and its rate feeds the PD's velocity reference.
+    :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
+    :param weights: :class:`RewardWeights`.
+    :param privileged: observe the wind force.
+    :param safety: failure thresholds.
+    :param feedforward: override the scenario's PD feedforward (PD + u^o baseline).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario | str = "default",
+        num: int = 1,
+        agent_period: float = 0.01,
+        action_mode: str = "setpoint",
+        setpoint_bound: float | tuple[float, float, float] | None = None,
+        voltage_bound: float = 5.0,
+        residual_smoothing: float = 0.03,
+        reward: str = "tracking",
+        weights: RewardWeights | None = None,
+        privileged: bool = False,
+        safety: Safety | None = None,
+        feedforward: bool | None = None,
+    ) -> None:
+        if isinstance(scenario, str):
+            if scenario not in SCENARIOS:
+                raise ValueError(f"unknown scenario {scenario!r}; valid: {sorted(SCENARIOS)}")
+            scenario = SCENARIOS[scenario]
+        if feedforward is not None:
+            scenario = dataclasses.replace(scenario, feedforward=bool(feedforward))
+        self.scenario = scenario
+        dt = scenario.params.dt
+        n_sub = round(agent_period / dt)
+        if not (agent_period > 0 and n_sub >= 1 and abs(n_sub * dt - agent_period) < 1e-9 * max(agent_period, 1.0)):
+            raise ValueError(f"agent_period must be a positive whole multiple of dt = {dt} s, got {agent_period!r}")
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
+        if reward not in REWARD_MODES:
+            raise ValueError(f"reward must be one of {REWARD_MODES}, got {reward!r}")
+        bound = np.broadcast_to(
+            np.asarray(scenario.setpoint_bound if setpoint_bound is None else setpoint_bound, dtype=np.float64), 3
+        ).copy()
+        if not np.all(np.isfinite(bound)) or np.any(bound <= 0):
+            raise ValueError(f"setpoint_bound must be > 0 rad, got {setpoint_bound!r}")
+        if not (math.isfinite(voltage_bound) and voltage_bound > 0):
+            raise ValueError(f"voltage_bound must be > 0 V, got {voltage_bound!r}")
+        if not (math.isfinite(residual_smoothing) and residual_smoothing >= 0):
+            raise ValueError(f"residual_smoothing must be >= 0 s, got {residual_smoothing!r}")
+        if num < 1:
+            raise ValueError(f"num must be >= 1, got {num}")
+        self.num = num
+        self.agent_period = n_sub * dt
+        self.n_sub = n_sub
+        self.action_mode = action_mode
+        self.bound = bound if action_mode == "setpoint" else np.full(3, float(voltage_bound))
+        self.smoothing = residual_smoothing
+        self.alpha = 1.0 if residual_smoothing == 0 else self.agent_period / (residual_smoothing + self.agent_period)
+        self.reward_mode = reward
+        self.weights = weights or RewardWeights()
+        self.privileged = privileged
+        self.safety = safety or Safety(margin=0.0, z_min=0.05)
+        self.obs_dim = OBS_DIM + (3 if privileged else 0)
+        self.max_steps = int(math.ceil(scenario.duration / self.agent_period - 1e-9))
+        self._dt = scenario.params.dt
+        self.shadow = reward == "pd_relative"
+        rows = num * (2 if self.shadow else 1)
+        n_gust = int(math.ceil(scenario.duration / GUST_DT)) + 2
+        self.mem = np.zeros((rows, MEM_WIDTH))
+        view = {name: self.mem[:, sl] for name, sl in MEM.items()}
+        self.states, self.plants, self.ctrls = view["state"], view["plant"], view["ctrl"]
+        self.trajs, self.specs, self.aux = view["traj"], view["spec"], view["aux"]
+        self.du, self.dth, self.dth_rate = view["du"], view["dth"], view["dth_rate"]
+        self.residual = view["residual"][:num]  # applied residual / bound
+        self.prev_action = view["prev_action"][:num]
+        self.gusts = np.zeros((rows, n_gust, 3))
+        self.steps = np.zeros(num, dtype=np.int64)
+        self.obs = np.zeros((num, self.obs_dim), dtype=np.float64)
+        self.noise = np.zeros((num, self.max_steps + 1, 6))
+        self.terms = np.zeros((num, len(TERM_NAMES)))
+        self.reward = np.zeros(num)
+        w = self.weights
+        self.cfg = np.zeros(CFG_WIDTH)
+        self.cfg[:10] = (
+            action_mode == "voltage",
+            self.alpha,
+            self.agent_period,
+            n_sub,
+            num,
+            self.shadow,
+            scenario.position_noise,
+            scenario.velocity_noise,
+            scenario.duration,
+            privileged,
+        )
+        self.cfg[CFG["bound"]] = self.bound
+        self.cfg[CFG["weights"]] = (w.tracking, w.error_scale, w.effort, w.rate, w.saturation, w.failure)
+        self.episodes: list[Episode | None] = [None] * num
+        self.clipped = np.zeros(num, dtype=np.int64)
+
+    # Reset ----------------------------------------------------------------------------------------
+    def reset_one(self, i: int, rng: np.random.Generator, options: dict | None = None) -> None:
+        """Draw and install a new episode in slot i (options may pin trajectory, disturbance, plant)."""
+        options = dict(options or {})
+        unknown = sorted(set(options) - {"trajectory", "disturbance", "plant", "disturbance_seed"})
+        if unknown:
+            raise ValueError(
+                f"unknown reset option(s) {unknown}; valid: disturbance, disturbance_seed, plant, trajectory"
+            )
+        ep = draw_episode(self.scenario, rng)
+        changes = {}
+        for key in ("trajectory", "disturbance", "plant"):
+            if options.get(key) is not None:
+                changes[key] = options[key]
+        if changes:
+            ep = Episode(
+                changes.get("plant", ep.plant),
+                ep.controller,
+                changes.get("trajectory", ep.trajectory),
+                changes.get("disturbance", ep.disturbance),
+                ep.randomised,
+            )
+        gust_rng = (
+            rng if options.get("disturbance_seed") is None else np.random.default_rng(options["disturbance_seed"])
+        )
+        system = build_system(
+            ep.plant,
+            ep.trajectory,
+            ep.disturbance,
+            ep.controller,
+            gust_rng,
+            safety=self.safety,
+            duration=self.scenario.duration,
+        )
+        rows = [i, i + self.num] if self.shadow else [i]
+        for r in rows:
+            self.states[r] = system.state
+            self.plants[r] = system.plant
+            self.ctrls[r] = system.ctrl
+            self.trajs[r] = system.traj
+            self.specs[r] = system.spec
+            self.gusts[r, : len(system.gust)] = system.gust[: self.gusts.shape[1]]
+            self.aux[r] = self._initial_aux(ep, system.gust)
+        self.episodes[i] = ep
+        self.residual[i] = 0.0
+        self.prev_action[i] = 0.0
+        self.steps[i] = 0
+        self.clipped[i] = 0
+        self.du[rows] = 0.0
+        self.dth[rows] = 0.0
+        self.dth_rate[rows] = 0.0
+        self._draw_noise(rng, i)
+        _observe(
+            self.states[i : i + 1],
+            self.plants[i : i + 1],
+            self.trajs[i : i + 1],
+            self.aux[i : i + 1],
+            self.residual[i : i + 1],
+            self.noise[i : i + 1],
+            self.steps[i : i + 1],
+            self.scenario.position_noise,
+            self.scenario.velocity_noise,
+            self.scenario.duration,
+            self.privileged,
+            self.obs[i : i + 1],
+        )
+
+    def _initial_aux(self, ep: Episode, gust: np.ndarray) -> np.ndarray:
+        """Observables at t = 0: the carrier rests on the start of its reference (homed encoders)."""
+        aux = np.zeros(K.NA)
+        model = ep.controller.model or ep.plant
+        p, v, a = ep.trajectory(np.array([0.0]))
+        theta = motor_angles(p[0], model)
+        aux[K.AUX["p_ref"]] = p[0]
+        aux[K.AUX["pd_ref"]] = v[0]
+        aux[K.AUX["theta"]] = theta
+        aux[K.AUX["theta_ref"]] = theta
+        aux[K.AUX["theta_dot_ref"]] = jacobian(p[0], model, ep.controller.frame == "coupled") @ v[0]
+        if ep.controller.feedforward:
+            aux[K.AUX["u_pd"]] = ideal_voltage_along(p, v, a, model)[0]
+        aux[K.AUX["wind"]] = ep.disturbance.evaluate(np.array([0.0]), gust)[0]
+        return aux
+
+    def _draw_noise(self, rng: np.random.Generator, i: int) -> None:
+        """Sensor noise of a whole episode, drawn at reset (one row per agent step)."""
+        if self.scenario.position_noise > 0 or self.scenario.velocity_noise > 0:
+            self.noise[i] = rng.standard_normal(self.noise[i].shape)
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Advance every system by one agent period; returns reward, terminated, truncated.
+
+        Observations are in ``self.obs``, reward terms in ``self.terms`` (columns ``TERM_NAMES``).
+        """
+        a = np.array(actions, dtype=np.float64).reshape(self.num, 3)
+        ok = _task_step(
+            a, self.mem, self.gusts, self.noise, self.cfg, self.steps, self.clipped, self.obs, self.terms, self.reward
+        )
+        if not ok:
+            raise ValueError(f"action must be finite (no NaN or inf), got {np.asarray(actions).tolist()!r}")
+        terminated = self.states[: self.num, _S_STATUS] != 0.0
+        truncated = (self.steps >= self.max_steps) & ~terminated
+        return self.reward, terminated, truncated
+
+    @property
+    def status(self) -> np.ndarray:
+        return self.states[: self.num, _S_STATUS].astype(np.int64)
+
+    def reward_terms(self, i: int) -> dict[str, float]:
+        return dict(zip(TERM_NAMES, self.terms[i].tolist(), strict=True))
+
+    def info_arrays(self) -> dict[str, np.ndarray]:
+        """Per-system info (leading axis = system): positions (m), angles (rad), voltages (V), time (s)."""
+        n = self.num
+        ax = self.aux[:n].copy()
+        st = self.states[:n].copy()
+        info = {
+            "t": st[:, _S_STEP] * self.scenario.params.dt,
+            "p": st[:, 0:3],
+            "p_ref": ax[:, K.AUX["p_ref"]],
+            "theta": ax[:, K.AUX["theta"]],
+            "theta_ref": ax[:, K.AUX["theta_ref"]],
+            "u": ax[:, K.AUX["u"]],
+            "saturation_fraction": ax[:, K.AUX["sat_frac"]],
+            "saturated": ax[:, K.AUX["sat_frac"]] > 0,
+            "tracking_error": np.sqrt(ax[:, K.A_MSE]),
+            "max_error": ax[:, K.A_MAXE],
+            "motor_error": np.sqrt(ax[:, K.A_MMSE]),
+            "energy": ax[:, K.A_EN],
+            "slack": ax[:, K.A_SLACK] > 0,
+            "min_tension": ax[:, K.A_MINT],
+            "clipped_actions": self.clipped.copy(),
+        }
+        if self.shadow:
+            info["pd_tracking_error"] = np.sqrt(self.aux[n:, K.A_MSE])
+        return info
+
+    def info_one(self, i: int) -> dict:
+        """Info of system i as plain values (the single env's info dict)."""
+        ax = self.aux[i].copy()
+        st = self.states[i]
+        vals = ax.tolist()
+        info = {
+            "t": st[_S_STEP] * self._dt,
+            "p": st[0:3].copy(),
+            "p_ref": ax[0:3],
+            "theta": ax[K.A_TH : K.A_TH + 3],
+            "theta_ref": ax[K.A_THR : K.A_THR + 3],
+            "u": ax[K.A_U : K.A_U + 3],
+            "saturation_fraction": ax[K.A_SAT : K.A_SAT + 3],
+            "saturated": ax[K.A_SAT : K.A_SAT + 3] > 0,
+            "tracking_error": math.sqrt(vals[K.A_MSE]),
+            "max_error": vals[K.A_MAXE],
+            "motor_error": math.sqrt(vals[K.A_MMSE]),
+            "energy": vals[K.A_EN],
+            "slack": vals[K.A_SLACK] > 0,
+            "min_tension": vals[K.A_MINT],
+            "clipped_actions": int(self.clipped[i]),
+            "termination_reason": K.STATUS_NAMES.get(int(st[_S_STATUS]), ""),
+        }
+        if self.shadow:
+            info["pd_tracking_error"] = math.sqrt(self.aux[self.num + i, K.A_MSE])
+        return info
+
+
+def termination_reason(status: int) -> str:
+    """Name of a kernel status code ("" while the episode runs)."""
+    return K.STATUS_NAMES.get(int(status), f"status_{status}")

@@ -1,0 +1,110 @@
+"""Native batched env: N CPR-D systems stepped in one compiled call, and an SB3 ``VecEnv`` adapter."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+from .core import TERM_NAMES, TaskBatch, termination_reason
+from .kernel import OBS_CLIP
+
+
+def _task_from_kwargs(num_envs: int, kwargs: dict[str, Any]) -> TaskBatch:
+    from .core import RewardWeights
+
+    kwargs = dict(kwargs)
+    kwargs.pop("render_mode", None)
+    weights = kwargs.pop("reward_weights", None)
+    valid = {
+        "scenario",
+        "agent_period",
+        "action_mode",
+        "setpoint_bound",
+        "voltage_bound",
+        "residual_smoothing",
+        "reward",
+        "privileged",
+        "feedforward",
+    }
+    unknown = sorted(set(kwargs) - valid)
+    if unknown:
+        raise ValueError(f"unknown CPRD env argument(s) {unknown}; valid: {sorted(valid | {'reward_weights'})}")
+    if weights is not None:
+        kwargs["weights"] = RewardWeights(**weights)
+    return TaskBatch(num=num_envs, **kwargs)
+
+
+class CPRDVectorEnv(VectorEnv):
+    """``num_envs`` independent CPR-D episodes in one process, all stepped by one kernel call.
+
+    Same observation, action, reward and info as :class:`~cprd_gym.env.CPRDEnv` (infos as arrays
+    with a leading env axis). Autoreset mode: NEXT_STEP (the step after a sub-env ends resets it,
+    returning its first observation with reward 0). Sub-env i is seeded with ``seed + i``.
+
+    :param num_envs: number of systems.
+    :param max_episode_steps: truncation limit (defaults to the scenario's duration).
+    :param kwargs: the arguments of :class:`~cprd_gym.env.CPRDEnv`.
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 8, max_episode_steps: int | None = None, **kwargs: Any) -> None:
+        self.task = _task_from_kwargs(num_envs, kwargs)
+        if max_episode_steps is not None:
+            self.task.max_steps = int(max_episode_steps)
+        self.num_envs = num_envs
+        self.agent_period = self.task.agent_period
+        self.single_action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.single_observation_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.task.obs_dim,), np.float32)
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, num_envs)
+        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, num_envs)
+        self._rngs = [seeding.np_random(None)[0] for _ in range(num_envs)]
+        self._np_random, _ = seeding.np_random(None)
+        self._needs_reset = np.zeros(num_envs, dtype=bool)
+
+    def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
+            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+        for i in range(self.num_envs):
+            self.task.reset_one(i, self._rngs[i], options)
+        self._needs_reset[:] = False
+        return self.task.obs.astype(np.float32), self._infos()
+
+    def step(self, actions):
+        task = self.task
+        actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 3)
+        done_before = self._needs_reset.copy()
+        if np.any(done_before):
+            actions = actions.copy()
+            actions[done_before] = 0.0
+        reward, terminated, truncated = task.step(actions)
+        reward, terminated, truncated = reward.copy(), terminated.copy(), truncated.copy()
+        terms = task.terms.copy()
+        status = task.status
+        for i in np.flatnonzero(done_before):  # NEXT_STEP autoreset: this step only resets them
+            task.reset_one(i, self._rngs[i])
+            reward[i] = 0.0
+            terminated[i] = truncated[i] = False
+            terms[i] = 0.0
+            status[i] = 0
+        infos = self._infos()
+        infos["reward_terms"] = {name: terms[:, j] for j, name in enumerate(TERM_NAMES)}
+        infos["termination_reason"] = np.array([termination_reason(s) for s in status])
+        self._needs_reset = terminated | truncated
+        return task.obs.astype(np.float32), reward.astype(np.float64), terminated, truncated, infos
+
+    def _infos(self) -> dict[str, Any]:
+        return self.task.info_arrays()
+
+
+def make_sb3_vec_env(env_id: str = "CPRD-v0", n_envs: int = 8, seed: int | None = None, **kwargs: Any):
+    """An SB3 ``VecEnv`` over the native batched env (one process, one kernel call per step)."""
+    from .sb3 import CPRDSB3VecEnv
+
+    return CPRDSB3VecEnv(env_id, n_envs, seed, **kwargs)

@@ -1,0 +1,287 @@
+"""Gymnasium env, scenario suite, vectorisation and the SB3 adapter."""
+
+from __future__ import annotations
+
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import cprd_gym
+from cprd_gym import ENV_IDS, CPRDParams, Disturbance, Move, Trajectory, build_system, run
+from cprd_gym.core import TERM_NAMES, TaskBatch
+from cprd_gym.env import CPRDEnv
+from cprd_gym.paper import run_example
+from cprd_gym.simulator import Safety
+
+IDS = list(ENV_IDS)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_gymnasium_and_sb3_check_env_without_warnings(env_id):
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gym.make(f"cprd_gym:{env_id}")
+        check_env(env.unwrapped)
+        sb3_check_env(gym.make(env_id), warn=True)
+
+
+def test_make_with_module_prefix_registers():
+    env = gym.make("cprd_gym:CPRD-Paper1-v0")
+    assert env.spec.max_episode_steps == 400
+    assert env.unwrapped.agent_period == pytest.approx(0.01)
+
+
+def rollout(env, seed, n, actions_seed=0):
+    rng = np.random.default_rng(actions_seed)
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    rewards = []
+    for _ in range(n):
+        obs, r, te, tr, _ = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
+        out.append(obs)
+        rewards.append(r)
+        if te or tr:
+            break
+    return np.array(out), np.array(rewards)
+
+
+def test_same_seed_same_rollout_bit_for_bit():
+    a = rollout(gym.make("CPRD-v0"), 5, 150)
+    b = rollout(gym.make("CPRD-v0"), 5, 150)
+    c = rollout(gym.make("CPRD-v0"), 6, 150)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])
+    assert not np.array_equal(a[0][:5], c[0][:5])
+
+
+def test_zero_action_reproduces_the_pd_runner_exactly():
+    env = gym.make("CPRD-Paper1-v0")
+    env.reset(seed=0)
+    log = run_example(1)
+    for j in range(400):
+        _, _, te, tr, info = env.step(np.zeros(3, dtype=np.float32))
+        if j < 399:
+            np.testing.assert_array_equal(info["p"], log["p"][(j + 1) * 100])
+    assert tr and not te
+
+
+def test_zero_action_reproduces_the_runner_with_gusts_and_calibration_error():
+    env = gym.make("CPRD-v0")
+    env.reset(seed=3, options={"disturbance_seed": 77})
+    ep = env.unwrapped.task.episodes[0]
+    system = build_system(
+        ep.plant,
+        ep.trajectory,
+        ep.disturbance,
+        ep.controller,
+        np.random.default_rng(77),
+        safety=env.unwrapped.task.safety,
+        duration=env.unwrapped.scenario.duration,
+    )
+    log = run(system, 2.0)
+    for j in range(199):
+        _, _, _, _, info = env.step(np.zeros(3, dtype=np.float32))
+        np.testing.assert_array_equal(info["p"], log["p"][(j + 1) * 100])
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_reward_equals_the_sum_of_its_terms(env_id):
+    env = gym.make(env_id)
+    env.reset(seed=1)
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        _, r, te, tr, info = env.step(rng.uniform(-1, 1, 3))
+        assert set(info["reward_terms"]) == set(TERM_NAMES)
+        assert r == pytest.approx(sum(info["reward_terms"].values()), abs=1e-12)
+        assert isinstance(r, float) and isinstance(te, bool) and isinstance(tr, bool)
+
+
+def test_pd_relative_reward_is_zero_for_pd_and_reports_the_shadow():
+    env = gym.make("CPRD-v0", reward="pd_relative")
+    env.reset(seed=2)
+    for _ in range(30):
+        _, r, _, _, info = env.step(np.zeros(3))
+        assert info["reward_terms"]["improvement"] == pytest.approx(0.0, abs=1e-12)
+        assert info["pd_tracking_error"] == pytest.approx(info["tracking_error"], rel=1e-12)
+    env.reset(seed=2)
+    _, _, _, _, info = env.step(np.full(3, 0.8))
+    assert info["reward_terms"]["improvement"] != 0.0
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_observations_stay_in_the_space_on_random_rollouts(env_id):
+    env = gym.make(env_id)
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        assert env.observation_space.contains(obs)
+        rng = np.random.default_rng(seed)
+        for _ in range(200):
+            obs, _, te, tr, _ = env.step(rng.uniform(-1.2, 1.2, 3))
+            assert env.observation_space.contains(obs) and np.all(np.isfinite(obs))
+            if te or tr:
+                break
+
+
+def test_leaving_the_box_terminates_with_a_reason_and_finite_observation():
+    env = gym.make("CPRD-v0", setpoint_bound=40.0)
+    edge = Trajectory([Move((0.12, 0.12, -1.85), (0.12, 0.12, -1.85), 0.0, 1.0, 0.5)], 8.0)
+    env.reset(seed=0, options={"trajectory": edge})
+    for _ in range(800):
+        obs, r, te, tr, info = env.step(np.array([1.0, 1.0, 1.0]))
+        assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
+        if te:
+            break
+    assert te and info["termination_reason"] in {"left_workspace", "near_anchor_plane", "singular_pose"}
+    assert info["reward_terms"]["failure"] < 0
+
+
+def test_strong_gusts_slacken_ropes_and_are_flagged():
+    env = gym.make("CPRD-Saturating-v0")
+    env.reset(seed=0, options={"disturbance": Disturbance.steady((0.0, 0.0, 150.0))})
+    slack = []
+    for _ in range(100):
+        obs, _, te, _, info = env.step(np.zeros(3))
+        slack.append(info["slack"])
+        assert env.observation_space.contains(obs)
+    assert any(slack) and info["min_tension"] < 0
+
+
+def test_action_validation():
+    env = gym.make("CPRD-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([np.nan, 0.0, 0.0]))
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.array([0.0, np.inf, 0.0]))
+    _, _, _, _, info = env.step(np.array([3.0, 0.0, 0.0]))
+    assert info["clipped_actions"] == 1
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"scenario": "nope"}, "valid"),
+        ({"agent_period": 0.01005}, "multiple of dt"),
+        ({"agent_period": 0.0}, "multiple of dt"),
+        ({"setpoint_bound": 0.0}, "setpoint_bound"),
+        ({"setpoint_bound": -1.0}, "setpoint_bound"),
+        ({"voltage_bound": 0.0}, "voltage_bound"),
+        ({"action_mode": "torque"}, "setpoint"),
+        ({"reward": "fun"}, "pd_relative"),
+        ({"reward_weights": {"trackng": 1.0}}, "valid"),
+        ({"render_mode": "ascii"}, "rgb_array"),
+    ],
+)
+def test_bad_constructor_arguments_raise_with_allowed_values(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        CPRDEnv(**kwargs)
+
+
+def test_unknown_reset_option_raises():
+    env = CPRDEnv()
+    with pytest.raises(ValueError, match="valid"):
+        env.reset(seed=0, options={"wind": 3})
+
+
+def test_voltage_mode_has_little_authority_setpoint_mode_has_much():
+    def error_after(mode):
+        env = gym.make("CPRD-Paper1-v0", action_mode=mode)
+        env.reset(seed=0)
+        for _ in range(100):
+            _, _, _, _, info = env.step(np.array([1.0, 0.0, 0.0]))
+        return np.linalg.norm(info["p"] - info["p_ref"])
+
+    assert error_after("voltage") < 2e-3  # 5 V against K_lp = 4200 V/rad moves the carrier ~mm
+    assert error_after("setpoint") > 2e-2  # 0.5 rad of motor 1 moves it by centimetres
+
+
+def test_render_rgb_array():
+    env = gym.make("CPRD-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(np.zeros(3))
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3 and frame.std() > 0
+    env.close()
+
+
+def test_native_vector_env_matches_single_envs():
+    venv = gym.make_vec("CPRD-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    assert venv.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    obs, _ = venv.reset(seed=10)
+    singles = [gym.make("CPRD-v0") for _ in range(3)]
+    single_obs = [e.reset(seed=10 + i)[0] for i, e in enumerate(singles)]
+    np.testing.assert_array_equal(obs, np.stack(single_obs))
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        a = rng.uniform(-1, 1, (3, 3)).astype(np.float32)
+        obs, r, te, tr, info = venv.step(a)
+        for i, e in enumerate(singles):
+            o, ri, *_ = e.step(a[i])
+            np.testing.assert_array_equal(obs[i], o)
+            assert r[i] == ri
+    assert venv.observation_space.contains(obs)
+
+
+def test_native_vector_env_autoresets_next_step():
+    venv = gym.make_vec("CPRD-Paper1-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    venv.reset(seed=0)
+    for _ in range(400):
+        _, _, te, tr, _ = venv.step(np.zeros((2, 3), dtype=np.float32))
+    assert np.all(tr)
+    obs, r, te, tr, info = venv.step(np.zeros((2, 3), dtype=np.float32))
+    assert np.all(r == 0) and not np.any(te | tr) and np.all(info["t"] == 0)
+
+
+@pytest.mark.parametrize("mode", ["sync", "async"])
+def test_make_vec_sync_and_async(mode):
+    venv = gym.make_vec("CPRD-Paper2-v0", num_envs=2, vectorization_mode=mode)
+    obs, _ = venv.reset(seed=0)
+    obs2, r, *_ = venv.step(np.zeros((2, 3), dtype=np.float32))
+    assert obs2.shape == (2, 34) and np.all(np.isfinite(r))
+    venv.close()
+
+
+def test_sb3_adapter_resets_in_the_same_step():
+    from cprd_gym.sb3 import CPRDSB3VecEnv
+
+    venv = CPRDSB3VecEnv("CPRD-Paper1-v0", 2, seed=0)
+    venv.reset()
+    for _ in range(400):
+        obs, r, done, infos = venv.step(np.zeros((2, 3), dtype=np.float32))
+    assert np.all(done) and "terminal_observation" in infos[0] and infos[0]["TimeLimit.truncated"]
+    assert np.all(venv.task.steps == 0)
+
+
+def test_task_batch_rows_are_independent():
+    batch = TaskBatch("default", num=2)
+    batch.reset_one(0, np.random.default_rng(0))
+    batch.reset_one(1, np.random.default_rng(0))
+    batch.step(np.array([[0.5, 0.0, 0.0], [0.0, 0.0, 0.0]]))
+    assert not np.array_equal(batch.states[0], batch.states[1])
+
+
+def test_paper_scenarios_use_the_paper_settings():
+    for env_id, frame in (("CPRD-Paper1-v0", "coupled"), ("CPRD-Paper2-v0", "uncoupled")):
+        env = gym.make(env_id)
+        env.reset(seed=0)
+        ep = env.unwrapped.task.episodes[0]
+        assert ep.controller.frame == frame and ep.plant == CPRDParams()
+        np.testing.assert_array_equal(ep.trajectory.start, (0.3, 1.8, -0.2))
+
+
+def test_default_references_are_feasible_for_the_ideal_system():
+    from cprd_gym.scenarios import SCENARIOS, draw_trajectory, feasible
+
+    sc = SCENARIOS["default"]
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        assert feasible(draw_trajectory(sc, rng), sc.nominal, 1.0) <= sc.feasible_fraction
+
+
+def test_safety_defaults():
+    assert Safety().z_min > 0 and cprd_gym.ENV_IDS["CPRD-v0"] == "default"
