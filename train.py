@@ -21,7 +21,7 @@ import yaml
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 RUN_KEYS = {"n_timesteps", "n_envs", "env_kwargs", "normalize", "eval_freq", "eval_episodes", "checkpoint_freq"}
-MODEL_KEYS = {"zero_init_policy"}  # handled by agents.algos.make_model
+MODEL_KEYS = {"zero_init_policy", "initial_log_std"}  # handled by agents.algos.make_model
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -36,6 +36,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     p.add_argument("--config", type=Path, default=None, help="YAML config (default configs/<algo>.yaml)")
     p.add_argument("--log-dir", type=Path, default=Path("runs"), help="parent folder of run folders")
     p.add_argument("--device", default="cpu", help="torch device")
+    p.add_argument("--threads", type=int, default=None, help="torch CPU threads (default: up to 2)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key (YAML value)")
     p.add_argument("--resume", type=Path, default=None, help="checkpoint .zip to continue from")
     p.add_argument("--no-benchmark", action="store_true", help="skip the final benchmark")
@@ -185,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
     from agents.algos import ALGOS, OFF_POLICY, make_model
     from cprd_gym.sb3 import CPRDSB3VecEnv
 
-    torch.set_num_threads(max(1, min(2, os.cpu_count() or 1)))
+    torch.set_num_threads(args.threads or max(1, min(2, os.cpu_count() or 1)))
     set_random_seed(args.seed)
     stamp = time.strftime("%Y%m%d-%H%M%S")
     run_dir = args.log_dir / f"{env_id}__{args.algo}__{args.seed}__{stamp}"
@@ -201,7 +202,7 @@ def main(argv: list[str] | None = None) -> int:
     write_text_atomic(run_dir / "command.txt", shlex.join([sys.executable, *sys.argv]) + "\n")
     print(f"run folder: {run_dir}")
     env = VecMonitor(base_env)
-    eval_env = VecMonitor(CPRDSB3VecEnv(env_id, 1, seed=500_000 + args.seed, **env_kwargs))
+    eval_env = VecMonitor(CPRDSB3VecEnv(env_id, 1, seed=500_000 + args.seed, fixed_episodes=True, **env_kwargs))
     if config.get("normalize"):
         env = VecNormalize(env, norm_reward=False, clip_obs=10.0)
         eval_env = VecNormalize(eval_env, norm_reward=False, clip_obs=10.0, training=False)

@@ -19,6 +19,22 @@ def algo_class(name: str) -> type[BaseAlgorithm]:
     return ALGOS[name]
 
 
+def set_initial_log_std(model: BaseAlgorithm, value: float) -> None:
+    """Start a squashed-Gaussian actor (SAC, TQC) with a state-independent log std of ``value``.
+
+    A residual that the env integrates turns exploration noise into a random walk; SAC's default
+    initial std of about 1 in tanh space drowns the ~1 cm errors it should learn to remove.
+    """
+    import torch
+
+    layer = getattr(getattr(model.policy, "actor", None), "log_std", None)
+    if not isinstance(layer, torch.nn.Linear):
+        raise ValueError(f"initial_log_std applies to SAC / TQC actors, not to {type(model).__name__}")
+    with torch.no_grad():
+        layer.weight.zero_()
+        layer.bias.fill_(value)
+
+
 def zero_init_policy_output(model: BaseAlgorithm) -> None:
     """Zero the last linear layer of the policy's action head, so that the initial deterministic
     residual is exactly zero: the agent starts from the PD's performance, not from a random offset."""
@@ -39,11 +55,13 @@ def make_model(name: str, env, hyperparams: dict[str, Any], **kwargs: Any) -> Ba
 
     ``action_noise: {type: normal, sigma: 0.1}`` becomes SB3's ``NormalActionNoise``; ``policy`` is
     taken from the mapping (default ``MlpPolicy``); ``zero_init_policy: true`` zeroes the action head
-    (:func:`zero_init_policy_output`); all other keys go to the algorithm as they are.
+    (:func:`zero_init_policy_output`), ``initial_log_std: x`` sets a SAC / TQC actor's initial log std
+    (:func:`set_initial_log_std`); all other keys go to the algorithm as they are.
     """
     params = dict(hyperparams)
     policy = params.pop("policy", "MlpPolicy")
     zero_init = bool(params.pop("zero_init_policy", False))
+    log_std = params.pop("initial_log_std", None)
     noise = params.pop("action_noise", None)
     if noise is not None:
         import numpy as np
@@ -55,4 +73,6 @@ def make_model(name: str, env, hyperparams: dict[str, Any], **kwargs: Any) -> Ba
     model = algo_class(name)(policy, env, **params, **kwargs)
     if zero_init:
         zero_init_policy_output(model)
+    if log_std is not None:
+        set_initial_log_std(model, float(log_std))
     return model

@@ -25,7 +25,7 @@ import yaml
 
 import cprd_gym
 
-from .pd import PDFeedforwardPolicy, PDPolicy
+from .pd import CartesianIntegralPolicy, PDFeedforwardPolicy, PDPolicy
 
 EVAL_SEED0 = 1_000_000
 SCENARIO_IDS = tuple(cprd_gym.ENV_IDS)
@@ -277,6 +277,7 @@ def default_controllers() -> list[Controller]:
     return [
         Controller("PD", PDPolicy(), dict(PDPolicy.env_kwargs)),
         Controller("PD+FF", PDFeedforwardPolicy(), dict(PDFeedforwardPolicy.env_kwargs)),
+        Controller("PD+I(xyz)", CartesianIntegralPolicy(), dict(CartesianIntegralPolicy.env_kwargs)),
     ]
 
 

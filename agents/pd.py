@@ -43,3 +43,31 @@ class PDFeedforwardPolicy(PDPolicy):
 
     def __init__(self, name: str = "PD+FF") -> None:
         super().__init__(name)
+
+
+class CartesianIntegralPolicy(PDPolicy):
+    """PD plus a classical outer loop: integral action on the camera-measured Cartesian error.
+
+    In the env's ``cartesian`` action mode the action is the rate of an offset of the Cartesian
+    reference; this policy sets it to ``-gain * e_measured`` (an integrator with gain ``gain`` 1/s),
+    which removes quasi-static errors such as calibration error or the uncoupled reference frame's
+    drift. It reads only the observation, so it is a fair, non-learned baseline for residual agents.
+
+    :param gain: integral gain [1/s].
+    :param cartesian_rate: the env's ``cartesian_rate`` [m/s] (offset rate at action 1).
+    """
+
+    env_kwargs = {"action_mode": "cartesian"}
+
+    def __init__(self, gain: float = 5.0, cartesian_rate: float = 0.3, name: str = "PD+I(xyz)") -> None:
+        super().__init__(name)
+        self.gain = gain
+        self.cartesian_rate = cartesian_rate
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        from cprd_gym.kernel import E_POS
+
+        obs = np.asarray(observation, dtype=np.float64)
+        error = obs[..., 0:3] * E_POS  # measured carrier position minus reference [m]
+        action = np.clip(-self.gain * error / self.cartesian_rate, -1.0, 1.0)
+        return action.astype(np.float32), state

@@ -1,20 +1,21 @@
-# DDPG: the TD3 settings (DDPG is TD3 without its twin critics and delays).
+# DDPG residual agent: the TD3 settings (DDPG is TD3 without twin critics and delays).
 default:
-  n_timesteps: 120000
-  n_envs: 8
+  n_timesteps: 80000
+  n_envs: 4
   policy: MlpPolicy
-  learning_rate: 0.0007
+  zero_init_policy: true
+  learning_rate: 0.0003
   buffer_size: 300000
-  learning_starts: 4000
+  learning_starts: 1000
   batch_size: 256
   tau: 0.01
   gamma: 0.98
   train_freq: 1
   gradient_steps: 2
-  action_noise: {type: normal, sigma: 0.1}
+  action_noise: {type: normal, sigma: 0.03}
   policy_kwargs:
     net_arch: [256, 256]
   env_kwargs: {}
-  eval_freq: 20000
+  eval_freq: 10000
   eval_episodes: 4
   checkpoint_freq: 20000

@@ -1,7 +1,9 @@
+# PPO residual agent (same run keys as sac.yaml). On-policy: many cheap env steps, 16 systems.
 default:
   n_timesteps: 400000
   n_envs: 16
   policy: MlpPolicy
+  zero_init_policy: true
   n_steps: 256
   batch_size: 512
   n_epochs: 10
@@ -12,8 +14,8 @@ default:
   ent_coef: 0.0
   policy_kwargs:
     net_arch: [256, 256]
-    log_std_init: -1.5
-  normalize: true
+    log_std_init: -3.0
+  normalize: false
   env_kwargs: {}
   eval_freq: 40000
   eval_episodes: 4

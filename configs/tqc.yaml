@@ -1,23 +1,24 @@
-# TQC (sb3-contrib): the SAC settings.
+# TQC (sb3-contrib) residual agent: the SAC settings.
 default:
-  n_timesteps: 120000
-  n_envs: 8
+  n_timesteps: 80000       # ~16 min of training on 2 cores at ~85 env steps/s, within the 20 min budget
+  n_envs: 4
   policy: MlpPolicy
-  learning_rate: 0.0007
+  zero_init_policy: true   # start exactly at PD (zero deterministic residual)
+  initial_log_std: -3.0    # small initial exploration: the env integrates the action
+  target_entropy: -9.0     # and keeps it small (std ~0.03): noise becomes a random walk of the offset
+  learning_rate: 0.0003
   buffer_size: 300000
-  learning_starts: 4000
+  learning_starts: 1000
   batch_size: 256
   tau: 0.01
   gamma: 0.98
   train_freq: 1          # one gradient phase per batched step of n_envs env steps ...
-  gradient_steps: 2      # ... with 2 gradient steps: 0.25 updates per env step (CPU budget)
+  gradient_steps: 2      # ... with 2 gradient steps: 0.5 updates per env step (CPU budget)
   ent_coef: auto
   use_sde: false
   policy_kwargs:
     net_arch: [256, 256]
   env_kwargs: {}
-  eval_freq: 20000
+  eval_freq: 10000
   eval_episodes: 4
   checkpoint_freq: 20000
-CPRD-Paper2-v0:
-  n_timesteps: 60000

@@ -39,10 +39,12 @@ from .kinematics import jacobian, motor_angles
 from .scenarios import SCENARIOS, Episode, Scenario, draw_episode
 from .simulator import Safety, build_system
 
-ACTION_MODES = ("setpoint", "voltage")
+ACTION_MODES = ("cartesian", "setpoint", "voltage")
+MODE_CODES = {"cartesian": K.MODE_CARTESIAN, "setpoint": K.MODE_SETPOINT, "voltage": K.MODE_VOLTAGE}
 REWARD_MODES = ("tracking", "pd_relative")
 TERM_NAMES = ("tracking", "improvement", "effort", "rate", "saturation", "failure")
 
+_M_STATUS = MEM["state"].start + _S_STATUS
 # Observation layout (name, size, meaning, unit, scale); the compiled _observe in kernel.py fills it.
 PREVIEW = (0.1, 0.3)
 OBS_FIELDS = (
@@ -89,13 +91,18 @@ class TaskBatch:
     :param scenario: a :class:`Scenario` or the key of one in ``SCENARIOS``.
     :param num: number of systems.
     :param agent_period: seconds per agent step; a whole multiple of the physics dt.
-    :param action_mode: ``"setpoint"`` (residual added to the PD's motor-angle reference) or
-        ``"voltage"`` (residual added to the PD's voltage before saturation).
+    :param action_mode: ``"cartesian"`` (the action is the rate of an offset dp of the Cartesian
+        reference; the PD's motor-angle reference gets J_model(p^o) dp, first order in dp),
+        ``"setpoint"`` (residual added to the PD's motor-angle reference) or ``"voltage"`` (residual
+        added to the PD's voltage before saturation).
     :param setpoint_bound: bound of the setpoint residual per motor [rad] (None: the scenario's).
     :param voltage_bound: bound of the voltage residual [V].
     :param residual_smoothing: time constant of the first-order filter between the agent's action
-        and the applied residual [s]; 0 applies the action directly. In setpoint mode the residual
-        also ramps linearly across each period and its rate feeds the PD's velocity reference.
+        and the applied residual in ``setpoint`` and ``voltage`` modes [s]; 0 applies the action
+        directly. Motor-angle residuals (``setpoint``, ``cartesian``) ramp linearly across each period.
+    :param cartesian_bound: largest Cartesian offset per axis in ``cartesian`` mode [m].
+    :param cartesian_rate: offset rate at action +-1 in ``cartesian`` mode [m/s]; the offset integrates
+        the action, so it cannot chatter faster than this.
     :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
     :param weights: :class:`RewardWeights`.
     :param privileged: observe the wind force.
@@ -108,10 +115,12 @@ class TaskBatch:
         scenario: Scenario | str = "default",
         num: int = 1,
         agent_period: float = 0.01,
-        action_mode: str = "setpoint",
+        action_mode: str = "cartesian",
         setpoint_bound: float | tuple[float, float, float] | None = None,
         voltage_bound: float = 5.0,
         residual_smoothing: float = 0.03,
+        cartesian_bound: float = 1.0,
+        cartesian_rate: float = 0.3,
         reward: str = "tracking",
         weights: RewardWeights | None = None,
         privileged: bool = False,
@@ -140,6 +149,9 @@ class TaskBatch:
             raise ValueError(f"setpoint_bound must be > 0 rad, got {setpoint_bound!r}")
         if not (math.isfinite(voltage_bound) and voltage_bound > 0):
             raise ValueError(f"voltage_bound must be > 0 V, got {voltage_bound!r}")
+        for name, value in (("cartesian_bound", cartesian_bound), ("cartesian_rate", cartesian_rate)):
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be > 0, got {value!r}")
         if not (math.isfinite(residual_smoothing) and residual_smoothing >= 0):
             raise ValueError(f"residual_smoothing must be >= 0 s, got {residual_smoothing!r}")
         if num < 1:
@@ -148,7 +160,12 @@ class TaskBatch:
         self.agent_period = n_sub * dt
         self.n_sub = n_sub
         self.action_mode = action_mode
-        self.bound = bound if action_mode == "setpoint" else np.full(3, float(voltage_bound))
+        self.bound = {
+            "setpoint": bound,
+            "voltage": np.full(3, float(voltage_bound)),
+            "cartesian": np.full(3, float(cartesian_bound)),
+        }[action_mode]
+        self.cartesian_rate = float(cartesian_rate)
         self.smoothing = residual_smoothing
         self.alpha = 1.0 if residual_smoothing == 0 else self.agent_period / (residual_smoothing + self.agent_period)
         self.reward_mode = reward
@@ -177,7 +194,7 @@ class TaskBatch:
         w = self.weights
         self.cfg = np.zeros(CFG_WIDTH)
         self.cfg[:10] = (
-            action_mode == "voltage",
+            MODE_CODES[action_mode],
             self.alpha,
             self.agent_period,
             n_sub,
@@ -190,6 +207,7 @@ class TaskBatch:
         )
         self.cfg[CFG["bound"]] = self.bound
         self.cfg[CFG["weights"]] = (w.tracking, w.error_scale, w.effort, w.rate, w.saturation, w.failure)
+        self.cfg[CFG["cartesian_rate"]] = self.cartesian_rate
         self.episodes: list[Episode | None] = [None] * num
         self.clipped = np.zeros(num, dtype=np.int64)
 
@@ -296,6 +314,16 @@ class TaskBatch:
         truncated = (self.steps >= self.max_steps) & ~terminated
         return self.reward, terminated, truncated
 
+    def step_one(self, action) -> tuple[float, bool, bool]:
+        """:meth:`step` for a batch of one, returning plain Python values (the single env's hot path)."""
+        a = np.array(action, dtype=np.float64).reshape(1, 3)
+        if not _task_step(
+            a, self.mem, self.gusts, self.noise, self.cfg, self.steps, self.clipped, self.obs, self.terms, self.reward
+        ):
+            raise ValueError(f"action must be finite (no NaN or inf), got {np.asarray(action).tolist()!r}")
+        terminated = bool(self.mem[0, _M_STATUS] != 0.0)
+        return float(self.reward[0]), terminated, (not terminated) and int(self.steps[0]) >= self.max_steps
+
     @property
     def status(self) -> np.ndarray:
         return self.states[: self.num, _S_STATUS].astype(np.int64)
@@ -355,6 +383,30 @@ class TaskBatch:
         if self.shadow:
             info["pd_tracking_error"] = math.sqrt(self.aux[self.num + i, K.A_MSE])
         return info
+
+
+def task_from_env_kwargs(num: int, kwargs: dict) -> TaskBatch:
+    """A :class:`TaskBatch` from the env's keyword arguments (``reward_weights`` as a plain mapping).
+
+    Shared by the single env, the native vector env and the SB3 adapter, so all three accept exactly
+    the same arguments; an unknown one raises ``ValueError`` listing the valid ones.
+    """
+    import inspect
+
+    kwargs = dict(kwargs)
+    kwargs.pop("render_mode", None)
+    weights = kwargs.pop("reward_weights", None)
+    valid = set(inspect.signature(TaskBatch.__init__).parameters) - {"self", "num", "weights", "safety"}
+    unknown = sorted(set(kwargs) - valid)
+    if unknown:
+        raise ValueError(f"unknown CPRD env argument(s) {unknown}; valid: {sorted(valid | {'reward_weights'})}")
+    if weights is not None:
+        fields = set(RewardWeights.__dataclass_fields__)
+        bad = sorted(set(weights) - fields)
+        if bad:
+            raise ValueError(f"unknown reward weight(s) {bad}; valid: {sorted(fields)}")
+        kwargs["weights"] = RewardWeights(**weights)
+    return TaskBatch(num=num, **kwargs)
 
 
 def termination_reason(status: int) -> str:

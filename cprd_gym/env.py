@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .core import TaskBatch
+from .core import task_from_env_kwargs
 from .kernel import OBS_CLIP
 from .scenarios import Scenario
 
@@ -26,23 +26,26 @@ class CPRDEnv(gym.Env):
     the PD does, under wind, model error (calibration, uncoupled reference frame) and voltage limits.
 
     ## Action Space
-    ``Box(-1, 1, (3,), float32)``, one entry per motor, scaled to the residual bound. Out-of-range
-    actions are clipped (counted in ``info["clipped_actions"]``); NaN or infinite actions raise
-    ``ValueError``. The action passes a first-order filter (``residual_smoothing`` seconds) before it
-    is applied; the applied residual is observed.
+    ``Box(-1, 1, (3,), float32)``. Out-of-range actions are clipped (counted in
+    ``info["clipped_actions"]``); NaN or infinite actions raise ``ValueError``. The applied residual
+    is observed. Three documented modes:
 
-    | mode | residual | default bound |
-    |---|---|---|
-    | ``setpoint`` (default) | added to the PD's motor-angle reference theta^o (*) | scenario's ``setpoint_bound`` |
-    | ``voltage`` | added to the PD voltage before saturation | ``voltage_bound`` = 5 V |
+    | mode | the action is | applied to the PD | bound |
+    |---|---|---|---|
+    | ``cartesian`` (default) | rate of an offset dp of p^o, a * 0.3 m/s | J_model(p^o) dp added to theta^o | 1 m |
+    | ``setpoint`` | motor-angle residual / bound (30 ms filter) | added to theta^o | ``setpoint_bound`` |
+    | ``voltage`` | voltage residual / bound (30 ms filter) | added to u before saturation | 5 V |
 
-    (*) it ramps linearly across the period and its rate is added to the PD's velocity reference.
-    Scenario bounds: 0.25 rad (CPRD-v0), 0.5 rad (Paper1, Saturating), 1.5 / 3 / 8 rad (Paper2,
-    whose uncoupled reference drifts by up to 5.3 rad from the coupled one).
-
-    Inside the PD's K_lp = 4200 V/rad loop a voltage residual has little authority (5 V moves a motor
-    about 1.2 mrad), so the setpoint mode is the default. The total voltage is always saturated at
-    u_max.
+    Motor-angle residuals ramp linearly across each period, so they never step; their rate is not
+    fed to the PD's velocity reference, so the PD's velocity term damps fast residual changes instead
+    of amplifying measurement noise (K_lv = 130 V/(rad/s)). The total voltage is always saturated at
+    u_max. Authority, measured on this model: inside the K_lp = 4200 V/rad loop a 5 V voltage residual
+    moves a motor ~1.2 mrad (~0.1 mm at the carrier); a setpoint or Cartesian residual moves it by
+    centimetres. The default ``cartesian`` mode integrates the action, which bounds the residual's rate
+    (no bang-bang chattering), gives every scenario the same action units, and makes the classical
+    outer loop "a = -k e" a linear policy (``agents.pd.CartesianIntegralPolicy``). Setpoint bounds:
+    0.25 rad (CPRD-v0), 0.5 rad (Paper1, Saturating), 1.5 / 3 / 8 rad (Paper2, whose uncoupled
+    reference drifts up to 5.3 rad from the coupled one).
 
     ## Observation Space
     ``Box(-10, 10, (34,), float32)`` (37 with ``privileged=True``); each entry is a physical
@@ -50,7 +53,7 @@ class CPRDEnv(gym.Env):
 
     | index | quantity | unit | scale |
     |---|---|---|---|
-    | 0-2 | measured carrier position minus reference (camera, noisy) | m | 0.05 |
+    | 0-2 | measured carrier position minus reference (camera, noisy) | m | 0.01 |
     | 3-5 | measured carrier velocity minus reference (noisy) | m/s | 0.2 |
     | 6-8 | motor angle minus the PD reference theta^o | rad | 0.01 |
     | 9-11 | motor rate minus reference rate | rad/s | 0.1 |
@@ -94,8 +97,9 @@ class CPRDEnv(gym.Env):
     time limit). No observation contains NaN.
 
     ## Arguments
-    ``gymnasium.make("cprd_gym:CPRD-v0", scenario=..., agent_period=0.01, action_mode="setpoint",
-    setpoint_bound=None, voltage_bound=5.0, residual_smoothing=0.03, reward="tracking",
+    ``gymnasium.make("cprd_gym:CPRD-v0", scenario=..., agent_period=0.01, action_mode="cartesian",
+    setpoint_bound=None, voltage_bound=5.0, residual_smoothing=0.03, cartesian_bound=1.0,
+    cartesian_rate=0.3, reward="tracking",
     reward_weights=None, privileged=False, feedforward=None, render_mode=None)``; see
     :class:`cprd_gym.core.TaskBatch` for their meaning (``feedforward=True`` turns the inner loop into
     PD + u^o).
@@ -110,39 +114,36 @@ class CPRDEnv(gym.Env):
         self,
         scenario: Scenario | str = "default",
         agent_period: float = 0.01,
-        action_mode: str = "setpoint",
+        action_mode: str = "cartesian",
         setpoint_bound: float | tuple[float, float, float] | None = None,
         voltage_bound: float = 5.0,
         residual_smoothing: float = 0.03,
+        cartesian_bound: float = 1.0,
+        cartesian_rate: float = 0.3,
         reward: str = "tracking",
         reward_weights: dict[str, float] | None = None,
         privileged: bool = False,
         feedforward: bool | None = None,
         render_mode: str | None = None,
     ) -> None:
-        from .core import RewardWeights
-
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        weights = None
-        if reward_weights is not None:
-            valid = set(RewardWeights.__dataclass_fields__)
-            unknown = sorted(set(reward_weights) - valid)
-            if unknown:
-                raise ValueError(f"unknown reward weight(s) {unknown}; valid: {sorted(valid)}")
-            weights = RewardWeights(**reward_weights)
-        self.task = TaskBatch(
-            scenario,
+        self.task = task_from_env_kwargs(
             1,
-            agent_period,
-            action_mode,
-            setpoint_bound,
-            voltage_bound,
-            residual_smoothing,
-            reward,
-            weights,
-            privileged,
-            feedforward=feedforward,
+            {
+                "scenario": scenario,
+                "agent_period": agent_period,
+                "action_mode": action_mode,
+                "setpoint_bound": setpoint_bound,
+                "voltage_bound": voltage_bound,
+                "residual_smoothing": residual_smoothing,
+                "cartesian_bound": cartesian_bound,
+                "cartesian_rate": cartesian_rate,
+                "reward": reward,
+                "reward_weights": reward_weights,
+                "privileged": privileged,
+                "feedforward": feedforward,
+            },
         )
         self.agent_period = self.task.agent_period
         self.render_mode = render_mode
@@ -165,14 +166,14 @@ class CPRDEnv(gym.Env):
 
     def step(self, action):
         task = self.task
-        reward, terminated, truncated = task.step(action)
+        reward, terminated, truncated = task.step_one(action)
         info = task.info_one(0)
         info["reward_terms"] = task.reward_terms(0)
         if self.render_mode is not None:
             self._trail.append(info["p"])
         if self.render_mode == "human":
             self.render()
-        return task.obs[0].astype(np.float32), float(reward[0]), bool(terminated[0]), bool(truncated[0]), info
+        return task.obs[0].astype(np.float32), reward, terminated, truncated, info
 
     def render(self):
         if self.render_mode is None:

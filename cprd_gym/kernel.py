@@ -291,8 +291,10 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
     :param spec, gust: packed disturbance (see :mod:`cprd_gym.disturbances`).
     :param du: (3,) voltage residual added to the PD output before saturation [V].
     :param dth: (3,) residual added to the PD's motor-angle reference at the first substep [rad].
-    :param dth_rate: (3,) rate of that residual [rad/s]: it ramps as dth + dth_rate (t - t_start) and the
-        rate is added to the PD's velocity reference, so a changing residual is a consistent reference.
+    :param dth_rate: (3,) rate of that residual [rad/s]: it ramps as dth + dth_rate (t - t_start), so a
+        new residual never steps. The rate is deliberately not added to the PD's velocity reference:
+        residuals driven by noisy measurements would be differentiated into K_lv-amplified chatter,
+        while the velocity term now damps fast residual changes.
     :param aux: (NA,) outputs of this call (last-substep values and chunk statistics).
     :param log: (n_log, NLOG) log rows, one every ``log_every`` substeps; pass an empty (0, NLOG) array
         to disable logging.
@@ -427,7 +429,7 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
             e0 = thr[k] - th[k]
             mot_sq += e0 * e0
             e = e0 + dth[k] + dth_rate[k] * (i * dt)
-            upd[k] = ctrl[_Q_KP + k] * e + ctrl[_Q_KV + k] * (thdr[k] + dth_rate[k] - thd[k])
+            upd[k] = ctrl[_Q_KP + k] * e + ctrl[_Q_KV + k] * (thdr[k] - thd[k])
             if ff:
                 upd[k] += unom[k]
             uk = upd[k] + du[k]
@@ -637,7 +639,7 @@ def ar1_filter(noise, a, x0):
 # kernel must sit in the kernel's file, or an edit here would leave a stale compiled copy behind.
 # ==================================================================================================
 # Observation scales: each entry is divided by its scale, then clipped to +-OBS_CLIP.
-E_POS, E_VEL, E_TH, E_THD = 0.05, 0.2, 0.01, 0.1
+E_POS, E_VEL, E_TH, E_THD = 0.01, 0.2, 0.01, 0.1
 E_VREF, E_PREVIEW1, E_PREVIEW2, E_WIND = 0.5, 0.05, 0.15, 100.0
 OBS_CLIP = 10.0
 
@@ -732,8 +734,9 @@ M_DU, M_DTH, M_RATE, M_RES, M_PREV = (
     _M["prev_action"][0],
 )
 # Layout of the per-batch configuration vector.
+MODE_SETPOINT, MODE_VOLTAGE, MODE_CARTESIAN = 0, 1, 2
 CFG, CFG_WIDTH = _layout(
-    ("voltage_mode", 1),
+    ("mode", 1),
     ("alpha", 1),
     ("period", 1),
     ("n_sub", 1),
@@ -745,6 +748,7 @@ CFG, CFG_WIDTH = _layout(
     ("privileged", 1),
     ("bound", 3),
     ("weights", 6),
+    ("cartesian_rate", 1),
 )
 
 
@@ -754,8 +758,9 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
 
     Returns False (changing nothing) when an action is not finite.
     """
-    voltage_mode = cfg[0] > 0.5
+    mode = int(cfg[0])
     alpha, period = cfg[1], cfg[2]
+    cart_step = cfg[19] * period  # largest change of the Cartesian offset per step [m]
     n_sub, num = int(cfg[3]), int(cfg[4])
     shadow = cfg[5] > 0.5
     w_track, e_scale, w_effort, w_rate, w_sat, w_fail = cfg[13], cfg[14], cfg[15], cfg[16], cfg[17], cfg[18]
@@ -763,6 +768,10 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
         for k in range(3):
             if not math.isfinite(actions[b, k]):
                 return False
+    Lq = np.empty(4)
+    Uq = np.empty((4, 5))
+    Jq = np.empty((3, 3))
+    jdq = np.empty(3)
     for b in range(num):
         row = mem[b]
         was_clipped = False
@@ -776,13 +785,28 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
                 was_clipped = True
             actions[b, k] = a
             res = row[M_RES + k]
-            new = res + alpha * (a - res)
-            if voltage_mode:
-                row[M_DU + k] = new * cfg[10 + k]
+            if mode == MODE_CARTESIAN:
+                new = min(1.0, max(-1.0, res + a * cart_step / cfg[10 + k]))
             else:
+                new = res + alpha * (a - res)
+            if mode == MODE_VOLTAGE:
+                row[M_DU + k] = new * cfg[10 + k]
+            elif mode == MODE_SETPOINT:
                 row[M_DTH + k] = res * cfg[10 + k]
                 row[M_RATE + k] = (new - res) * cfg[10 + k] / period
             row[M_RES + k] = new
+        if mode == MODE_CARTESIAN:
+            # first-order map through the model's Jacobian at the reference: J_nom(p^o) dp. Unlike
+            # IK(p^o + dp) - IK(p^o) it reaches every motor offset (Example 2 needs ones no nearby pose has).
+            ctrl = row[M_Q0:M_Q1]
+            p_ref = row[M_A0 + A_P_REF : M_A0 + A_P_REF + 3]
+            _geometry(p_ref[0], p_ref[1], p_ref[2], 0.0, 0.0, 0.0, ctrl, _Q_A, _Q_R, Lq, Uq, Jq, jdq)
+            for k in range(3):
+                target = Jq[k, 0] * row[M_RES] * cfg[10] + Jq[k, 1] * row[M_RES + 1] * cfg[11]
+                target += Jq[k, 2] * row[M_RES + 2] * cfg[12]
+                start = row[M_DTH + k] + row[M_RATE + k] * period  # where the last ramp ended
+                row[M_DTH + k] = start
+                row[M_RATE + k] = (target - start) / period
         clipped[b] += was_clipped
     empty_log = np.empty((0, NLOG_CONST))
     for b in range(mem.shape[0]):

@@ -10,9 +10,8 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from .core import termination_reason
+from .core import task_from_env_kwargs, termination_reason
 from .kernel import OBS_CLIP
-from .vector import _task_from_kwargs
 
 
 class CPRDSB3VecEnv(VecEnv):
@@ -23,14 +22,23 @@ class CPRDSB3VecEnv(VecEnv):
     :param env_id: a registered CPR-D id (its registered kwargs are used, then ``kwargs``).
     :param n_envs: number of systems.
     :param seed: sub-env i is seeded with seed + i.
+    :param fixed_episodes: re-seed on every ``reset()``, so that each evaluation replays the same
+        episodes (use it for evaluation envs; training envs keep drawing new ones).
     """
 
-    def __init__(self, env_id: str = "CPRD-v0", n_envs: int = 8, seed: int | None = None, **kwargs: Any) -> None:
+    def __init__(
+        self,
+        env_id: str = "CPRD-v0",
+        n_envs: int = 8,
+        seed: int | None = None,
+        fixed_episodes: bool = False,
+        **kwargs: Any,
+    ) -> None:
         env_id = env_id.split(":")[-1]
         if env_id not in gym.registry:
             raise ValueError(f"unknown env id {env_id!r}")
         spec = gym.registry[env_id]
-        self.task = _task_from_kwargs(n_envs, {**spec.kwargs, **kwargs})
+        self.task = task_from_env_kwargs(n_envs, {**spec.kwargs, **kwargs})
         if spec.max_episode_steps is not None:
             self.task.max_steps = spec.max_episode_steps
         self.env_id = env_id
@@ -39,10 +47,15 @@ class CPRDSB3VecEnv(VecEnv):
         self.render_mode = None
         self._rngs = [seeding.np_random(None)[0] for _ in range(n_envs)]
         self._actions = np.zeros((n_envs, 3))
+        if fixed_episodes and seed is None:
+            raise ValueError("fixed_episodes=True needs a seed")
+        self._fixed_seed = seed if fixed_episodes else None
         if seed is not None:
             self.seed(seed)
 
     def reset(self):
+        if self._fixed_seed is not None:
+            self.seed(self._fixed_seed)
         if self._seeds[0] is not None:  # set by VecEnv.seed(): sub-env i gets seed + i
             self._rngs = [seeding.np_random(s)[0] for s in self._seeds]
             self._reset_seeds()

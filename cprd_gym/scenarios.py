@@ -118,8 +118,9 @@ def draw_plant(scenario: Scenario, rng: np.random.Generator) -> CPRDParams:
     return nominal.replace(**changes) if changes else nominal
 
 
-def feasible(trajectory: Trajectory, params: CPRDParams, fraction: float, rate: float = 200.0) -> float:
-    """Peak |u^o| / u_max of the ideal system along the reference (feasible when <= fraction)."""
+def peak_voltage_ratio(trajectory: Trajectory, params: CPRDParams, rate: float = 50.0) -> float:
+    """Peak |u^o| / u_max that the ideal (model-exact, windless) system needs along the reference,
+    sampled at ``rate`` Hz (the trapezoid's voltage is smooth within each phase)."""
     t = np.arange(0.0, trajectory.duration, 1.0 / rate)
     p, v, a = trajectory(t)
     return float(np.max(np.abs(ideal_voltage_along(p, v, a, params))) / params.u_max)
@@ -131,7 +132,7 @@ def draw_trajectory(scenario: Scenario, rng: np.random.Generator) -> Trajectory:
     lo, hi = scenario.speed
     for _ in range(8):
         traj = random_point_to_point(rng, scenario.nominal, scenario.duration, speed=(lo, hi))
-        if feasible(traj, scenario.nominal, scenario.feasible_fraction) <= scenario.feasible_fraction:
+        if peak_voltage_ratio(traj, scenario.nominal) <= scenario.feasible_fraction:
             return traj
         lo, hi = 0.8 * lo, 0.8 * hi
     return random_point_to_point(rng, scenario.nominal, scenario.duration, speed=(0.1, 0.15))

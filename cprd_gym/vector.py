@@ -10,33 +10,8 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from .core import TERM_NAMES, TaskBatch, termination_reason
+from .core import TERM_NAMES, task_from_env_kwargs, termination_reason
 from .kernel import OBS_CLIP
-
-
-def _task_from_kwargs(num_envs: int, kwargs: dict[str, Any]) -> TaskBatch:
-    from .core import RewardWeights
-
-    kwargs = dict(kwargs)
-    kwargs.pop("render_mode", None)
-    weights = kwargs.pop("reward_weights", None)
-    valid = {
-        "scenario",
-        "agent_period",
-        "action_mode",
-        "setpoint_bound",
-        "voltage_bound",
-        "residual_smoothing",
-        "reward",
-        "privileged",
-        "feedforward",
-    }
-    unknown = sorted(set(kwargs) - valid)
-    if unknown:
-        raise ValueError(f"unknown CPRD env argument(s) {unknown}; valid: {sorted(valid | {'reward_weights'})}")
-    if weights is not None:
-        kwargs["weights"] = RewardWeights(**weights)
-    return TaskBatch(num=num_envs, **kwargs)
 
 
 class CPRDVectorEnv(VectorEnv):
@@ -54,7 +29,7 @@ class CPRDVectorEnv(VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
     def __init__(self, num_envs: int = 8, max_episode_steps: int | None = None, **kwargs: Any) -> None:
-        self.task = _task_from_kwargs(num_envs, kwargs)
+        self.task = task_from_env_kwargs(num_envs, kwargs)
         if max_episode_steps is not None:
             self.task.max_steps = int(max_episode_steps)
         self.num_envs = num_envs

@@ -127,12 +127,14 @@ def test_observations_stay_in_the_space_on_random_rollouts(env_id):
                 break
 
 
-def test_leaving_the_box_terminates_with_a_reason_and_finite_observation():
-    env = gym.make("CPRD-v0", setpoint_bound=40.0)
+@pytest.mark.parametrize("mode, bound", [("cartesian", {}), ("setpoint", {"setpoint_bound": 40.0})])
+def test_leaving_the_box_terminates_with_a_reason_and_finite_observation(mode, bound):
+    env = gym.make("CPRD-v0", action_mode=mode, **bound)
     edge = Trajectory([Move((0.12, 0.12, -1.85), (0.12, 0.12, -1.85), 0.0, 1.0, 0.5)], 8.0)
     env.reset(seed=0, options={"trajectory": edge})
+    push = np.array([-1.0, -1.0, -1.0]) if mode == "cartesian" else np.array([1.0, 1.0, 1.0])
     for _ in range(800):
-        obs, r, te, tr, info = env.step(np.array([1.0, 1.0, 1.0]))
+        obs, r, te, tr, info = env.step(push)
         assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
         if te:
             break
@@ -170,8 +172,10 @@ def test_action_validation():
         ({"agent_period": 0.0}, "multiple of dt"),
         ({"setpoint_bound": 0.0}, "setpoint_bound"),
         ({"setpoint_bound": -1.0}, "setpoint_bound"),
+        ({"cartesian_bound": 0.0}, "cartesian_bound"),
+        ({"cartesian_rate": float("nan")}, "cartesian_rate"),
         ({"voltage_bound": 0.0}, "voltage_bound"),
-        ({"action_mode": "torque"}, "setpoint"),
+        ({"action_mode": "torque"}, "cartesian"),
         ({"reward": "fun"}, "pd_relative"),
         ({"reward_weights": {"trackng": 1.0}}, "valid"),
         ({"render_mode": "ascii"}, "rgb_array"),
@@ -188,16 +192,45 @@ def test_unknown_reset_option_raises():
         env.reset(seed=0, options={"wind": 3})
 
 
-def test_voltage_mode_has_little_authority_setpoint_mode_has_much():
+def test_voltage_mode_has_little_authority_the_others_have_much():
     def error_after(mode):
         env = gym.make("CPRD-Paper1-v0", action_mode=mode)
         env.reset(seed=0)
         for _ in range(100):
             _, _, _, _, info = env.step(np.array([1.0, 0.0, 0.0]))
-        return np.linalg.norm(info["p"] - info["p_ref"])
+        return info["p"] - info["p_ref"]
 
-    assert error_after("voltage") < 2e-3  # 5 V against K_lp = 4200 V/rad moves the carrier ~mm
-    assert error_after("setpoint") > 2e-2  # 0.5 rad of motor 1 moves it by centimetres
+    assert np.linalg.norm(error_after("voltage")) < 2e-3  # 5 V against K_lp = 4200 V/rad: ~mm
+    assert np.linalg.norm(error_after("setpoint")) > 2e-2  # 0.5 rad of motor 1 moves it by centimetres
+    assert np.linalg.norm(error_after("cartesian")) > 2e-2
+
+
+def test_cartesian_offset_moves_the_carrier_by_that_offset_to_first_order():
+    env = gym.make("CPRD-Paper1-v0", cartesian_rate=0.05)
+    env.reset(seed=0)
+    for i in range(300):  # 1 s at +0.05 m/s along x, then hold the 5 cm offset
+        _, _, _, _, info = env.step(np.array([1.0 if i < 100 else 0.0, 0.0, 0.0]))
+    err = info["p"] - info["p_ref"]
+    assert err[0] == pytest.approx(0.05, rel=0.15) and np.all(np.abs(err[1:]) < 0.01)
+
+
+def test_cartesian_offset_is_rate_limited_and_bounded():
+    env = gym.make("CPRD-Paper1-v0", cartesian_bound=0.05)
+    obs, _ = env.reset(seed=0)
+    for i in range(40):
+        obs, *_ = env.step(np.array([1.0, -1.0, 0.0]))
+        expected = min(0.3 * 0.01 * (i + 1), 0.05) / 0.05
+        np.testing.assert_allclose(obs[30:33], [expected, -expected, 0.0], atol=1e-6)
+
+
+def test_integral_baseline_beats_pd_where_the_model_is_wrong():
+    from agents.benchmark import Controller, run_episode
+    from agents.pd import CartesianIntegralPolicy, PDPolicy
+
+    for env_id in ("CPRD-v0", "CPRD-Paper2-v0"):
+        pd = run_episode(env_id, Controller("PD", PDPolicy()), 1_000_000)
+        pi = run_episode(env_id, Controller("PD+I", CartesianIntegralPolicy()), 1_000_000)
+        assert pi["rmse_mm"] < 0.3 * pd["rmse_mm"]
 
 
 def test_render_rgb_array():
@@ -275,12 +308,15 @@ def test_paper_scenarios_use_the_paper_settings():
 
 
 def test_default_references_are_feasible_for_the_ideal_system():
-    from cprd_gym.scenarios import SCENARIOS, draw_trajectory, feasible
+    from cprd_gym.scenarios import SCENARIOS, draw_trajectory, peak_voltage_ratio
 
-    sc = SCENARIOS["default"]
-    rng = np.random.default_rng(0)
-    for _ in range(5):
-        assert feasible(draw_trajectory(sc, rng), sc.nominal, 1.0) <= sc.feasible_fraction
+    for key in ("default", "saturating"):
+        sc = SCENARIOS[key]
+        rng = np.random.default_rng(0)
+        for _ in range(5):
+            traj = draw_trajectory(sc, rng)
+            assert peak_voltage_ratio(traj, sc.nominal) <= sc.feasible_fraction
+            assert peak_voltage_ratio(traj, sc.nominal, rate=1000.0) <= 1.02 * sc.feasible_fraction
 
 
 def test_safety_defaults():

@@ -44,7 +44,15 @@ def test_train_smoke_run_writes_model_config_command_and_benchmark(algo, tmp_pat
     assert (run_dir / "benchmark" / "benchmark.md").read_text().count("|") > 10
     assert (run_dir / "benchmark" / "episodes.json").is_file()
     ctrl = load_model(run_dir / "final_model.zip")
-    assert ctrl.env_kwargs.get("setpoint_bound") is not None
+    assert ctrl.env_kwargs == config["env_kwargs"]  # evaluated with the env arguments it was trained with
+
+
+def test_setpoint_runs_pin_their_action_scale(tmp_path):
+    args = [*smoke_args("sac", tmp_path, 200), "--no-benchmark", "--set", "env_kwargs={action_mode: setpoint}"]
+    assert train.main(args) == 0
+    (run_dir,) = tmp_path.iterdir()
+    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    assert config["env_kwargs"] == {"action_mode": "setpoint", "setpoint_bound": [0.5, 0.5, 0.5]}
 
 
 def test_resume_continues_the_step_count(tmp_path):

@@ -1,0 +1,46 @@
+"""Workspace analysis and the examples."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cprd_gym import CPRDParams
+from cprd_gym.analysis import pose_metrics, summary_table, workspace_maps
+from cprd_gym.dynamics import hold_voltage
+
+ROOT = Path(__file__).resolve().parents[1]
+P = CPRDParams()
+
+
+def test_pose_metrics_agree_with_the_dynamics():
+    p = np.array([1.6, 1.1, -1.0])
+    cond, tension, u_hold, u_move, u_line = pose_metrics(p, P)
+    assert u_hold == pytest.approx(np.max(np.abs(hold_voltage(p, P))), rel=1e-12)
+    assert tension > 0  # the centre of the box is tension-feasible
+    assert u_move >= u_line > u_hold  # moving against wind needs more than holding
+    assert 1 <= cond < 20
+
+
+def test_condition_number_grows_toward_the_anchor_plane():
+    conds = [pose_metrics(np.array([1.6, 1.1, z]), P)[0] for z in (-1.0, -0.2, -0.02)]
+    assert conds[0] < conds[1] < conds[2]
+
+
+def test_maps_and_summary_have_the_documented_shape():
+    xs, ys, maps = workspace_maps(P, nx=5, ny=4, heights=(-0.5, -1.5))
+    assert maps.shape == (2, 5, 4, 5) and np.all(np.isfinite(maps))
+    table = summary_table(maps, P, heights=(-0.5, -1.5))
+    assert table.count("\n") == 5 and "| all |" in table
+
+
+def test_quickstart_example_runs():
+    proc = subprocess.run(
+        [sys.executable, "examples/quickstart.py"], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "RMSE" in proc.stdout and "(64, 34)" in proc.stdout
