@@ -6,7 +6,7 @@ CPRD-v0:
   n_envs: 1
   learning_rate: 0.0007
   buffer_size: 300000
-  learning_starts: 4000
+  learning_starts: 1000
   batch_size: 256
   tau: 0.01
   gamma: 0.98
