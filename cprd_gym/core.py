@@ -36,7 +36,7 @@ from .kernel import (
     _task_step,
 )
 from .kinematics import jacobian, motor_angles
-from .scenarios import SCENARIOS, Episode, Scenario, draw_episode
+from .scenarios import SCENARIOS, Episode, Scenario, draw_episode, randomised_values
 from .simulator import Safety, build_system
 
 ACTION_MODES = ("cartesian", "setpoint", "voltage")
@@ -220,19 +220,12 @@ class TaskBatch:
             raise ValueError(
                 f"unknown reset option(s) {unknown}; valid: disturbance, disturbance_seed, plant, trajectory"
             )
-        ep = draw_episode(self.scenario, rng)
-        changes = {}
-        for key in ("trajectory", "disturbance", "plant"):
-            if options.get(key) is not None:
-                changes[key] = options[key]
+        ep = draw_episode(self.scenario, rng)  # drawn even when pinned: the seed's stream stays the same
+        changes = {key: options[key] for key in ("trajectory", "disturbance", "plant") if options.get(key) is not None}
+        if "plant" in changes:
+            changes["randomised"] = randomised_values(changes["plant"])
         if changes:
-            ep = Episode(
-                changes.get("plant", ep.plant),
-                ep.controller,
-                changes.get("trajectory", ep.trajectory),
-                changes.get("disturbance", ep.disturbance),
-                ep.randomised,
-            )
+            ep = dataclasses.replace(ep, **changes)
         gust_rng = (
             rng if options.get("disturbance_seed") is None else np.random.default_rng(options["disturbance_seed"])
         )

@@ -152,14 +152,21 @@ def draw_episode(scenario: Scenario, rng: np.random.Generator) -> Episode:
     controller = ControllerConfig(frame=scenario.frame, feedforward=scenario.feedforward, model=scenario.nominal)
     trajectory = draw_trajectory(scenario, rng)
     disturbance = draw_disturbance(scenario, rng)
-    randomised = {
+    return Episode(plant, controller, trajectory, disturbance, randomised_values(plant))
+
+
+def randomised_values(plant: CPRDParams) -> dict[str, float | list[float]]:
+    """The plant values a scenario may randomise, as plain numbers (returned in the reset info)."""
+    return {
         "carrier_mass": plant.carrier_mass,
         "winch_radius": list(plant.winch_radius),
         "anchor_offsets": np.asarray(plant.anchor_offsets).ravel().tolist(),
         "rotor_resistance": list(plant.rotor_resistance),
         "back_emf": list(plant.back_emf),
+        "torque_constant": list(plant.torque_constant),
+        "viscous_friction": list(plant.viscous_friction),
+        "rotor_inertia": list(plant.rotor_inertia),
     }
-    return Episode(plant, controller, trajectory, disturbance, randomised)
 
 
 SCENARIOS: dict[str, Scenario] = {

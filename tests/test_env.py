@@ -186,6 +186,15 @@ def test_bad_constructor_arguments_raise_with_allowed_values(kwargs, match):
         CPRDEnv(**kwargs)
 
 
+def test_reset_reports_the_randomised_plant_and_honours_a_pinned_one():
+    env = gym.make("CPRD-v0")
+    _, info = env.reset(seed=4)
+    assert info["randomised"]["carrier_mass"] != 10.0 and len(info["randomised"]["anchor_offsets"]) == 12
+    heavy = CPRDParams(carrier_mass=12.0)
+    _, info = env.reset(seed=4, options={"plant": heavy})
+    assert info["randomised"]["carrier_mass"] == 12.0 and env.unwrapped.task.episodes[0].plant == heavy
+
+
 def test_unknown_reset_option_raises():
     env = CPRDEnv()
     with pytest.raises(ValueError, match="valid"):
