@@ -102,7 +102,7 @@ def atomic_pickle(obj, path: Path) -> None:
     os.replace(tmp, path)
 
 
-def make_callbacks(run_dir: Path, config: dict, eval_env, model_ref: dict, progress: bool):
+def make_callbacks(run_dir: Path, config: dict, eval_env, progress: bool):
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback, ProgressBarCallback
 
     class AtomicCheckpoint(BaseCallback):
@@ -204,7 +204,11 @@ def main(argv: list[str] | None = None) -> int:
     env = VecMonitor(base_env)
     eval_env = VecMonitor(CPRDSB3VecEnv(env_id, 1, seed=500_000 + args.seed, fixed_episodes=True, **env_kwargs))
     if config.get("normalize"):
-        env = VecNormalize(env, norm_reward=False, clip_obs=10.0)
+        stats = args.resume.parent / "vecnormalize.pkl" if args.resume is not None else None
+        if stats is not None and stats.is_file():  # continue with the checkpoint's statistics
+            env = VecNormalize.load(str(stats), env)
+        else:
+            env = VecNormalize(env, norm_reward=False, clip_obs=10.0)
         eval_env = VecNormalize(eval_env, norm_reward=False, clip_obs=10.0, training=False)
     hyper = {k: v for k, v in config.items() if k not in RUN_KEYS}
     if args.resume is not None:
@@ -219,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
         model = make_model(
             args.algo, env, hyper, seed=args.seed, device=args.device, tensorboard_log=str(run_dir / "tb"), verbose=0
         )
-    callbacks = make_callbacks(run_dir, config, eval_env, {}, progress=not args.no_progress)
+    callbacks = make_callbacks(run_dir, config, eval_env, progress=not args.no_progress)
     remaining = max(0, int(config["n_timesteps"]) - (model.num_timesteps if args.resume else 0))
     t0 = time.time()
     try:
@@ -248,15 +252,6 @@ def main(argv: list[str] | None = None) -> int:
 
         best = run_dir / "best" / "best_model.zip"
         chosen = best if best.is_file() else run_dir / "final_model.zip"
-        if config.get("normalize") and best.is_file():
-            import shutil
-
-            shutil.copy(
-                run_dir / "checkpoints" / "vecnormalize.pkl"
-                if (run_dir / "checkpoints" / "vecnormalize.pkl").is_file()
-                else run_dir / "vecnormalize.pkl",
-                best.parent / "vecnormalize.pkl",
-            )
         controllers = [*default_controllers(), load_model(chosen)]
         _, rows = run_benchmark(controllers, args.benchmark_episodes, out=run_dir / "benchmark")
         print(markdown(rows))

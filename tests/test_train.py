@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 SMOKE = {
     "sac": ["--set", "learning_starts=100", "--set", "buffer_size=2000", "--set", "batch_size=32"],
     "td3": ["--set", "learning_starts=100", "--set", "buffer_size=2000", "--set", "batch_size=32"],
-    "ppo": ["--set", "n_steps=32", "--set", "batch_size=64", "--set", "n_epochs=1"],
+    "ppo": ["--set", "n_steps=32", "--set", "batch_size=64", "--set", "n_epochs=1", "--set", "normalize=true"],
 }
 
 
@@ -45,6 +45,8 @@ def test_train_smoke_run_writes_model_config_command_and_benchmark(algo, tmp_pat
     assert (run_dir / "benchmark" / "episodes.json").is_file()
     ctrl = load_model(run_dir / "final_model.zip")
     assert ctrl.env_kwargs == config["env_kwargs"]  # evaluated with the env arguments it was trained with
+    if algo == "ppo":  # trained with VecNormalize: its statistics are saved and used for evaluation
+        assert (run_dir / "vecnormalize.pkl").is_file() and ctrl.obs_mean is not None
 
 
 def test_setpoint_runs_pin_their_action_scale(tmp_path):
