@@ -46,7 +46,6 @@ TERM_NAMES = ("tracking", "improvement", "effort", "rate", "saturation", "failur
 
 _M_STATUS = MEM["state"].start + _S_STATUS
 # Observation layout (name, size, meaning, unit, scale); the compiled _observe in kernel.py fills it.
-PREVIEW = (0.1, 0.3)
 OBS_FIELDS = (
     ("pos_error", 3, "measured carrier position minus reference", "m", E_POS),
     ("vel_error", 3, "measured carrier velocity minus reference", "m/s", E_VEL),
@@ -166,13 +165,11 @@ class TaskBatch:
             "cartesian": np.full(3, float(cartesian_bound)),
         }[action_mode]
         self.cartesian_rate = float(cartesian_rate)
-        self.smoothing = residual_smoothing
         self.alpha = 1.0 if residual_smoothing == 0 else self.agent_period / (residual_smoothing + self.agent_period)
-        self.reward_mode = reward
         self.weights = weights or RewardWeights()
         self.privileged = privileged
         self.safety = safety or Safety(margin=0.0, z_min=0.05)
-        self.obs_dim = OBS_DIM + (3 if privileged else 0)
+        self.obs_dim = OBS_DIM + (PRIVILEGED_FIELD[1] if privileged else 0)
         self.max_steps = int(math.ceil(scenario.duration / self.agent_period - 1e-9))
         self._dt = scenario.params.dt
         self.shadow = reward == "pd_relative"

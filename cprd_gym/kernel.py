@@ -373,7 +373,6 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
     energy = 0.0
     mot_sq = 0.0
     done = 0
-    fm = 0.0
     for i in range(n_sub):
         if status != 0:
             break
@@ -500,8 +499,7 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
             fx = mc * acc[0] - wind[0]
             fy = mc * acc[1] - wind[1]
             fz = mc * (acc[2] + g) - wind[2]
-            fm = -(Up[2, 0] * fx + Up[2, 1] * fy + Up[2, 2] * fz)
-            row[L_FM] = fm
+            row[L_FM] = -(Up[2, 0] * fx + Up[2, 1] * fy + Up[2, 2] * fz)
             # F_m of the reference frame: nominal load force (no wind) on the model's m direction at p^o
             mq = ctrl[_Q_MC]
             row[L_FMR] = (
@@ -593,7 +591,6 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
     aux[A_MMSE] = mot_sq / (3 * n)
     aux[A_NSUB] = done
     aux[A_STATUS] = status
-    _ = fm
     return done
 
 
@@ -642,6 +639,7 @@ def ar1_filter(noise, a, x0):
 E_POS, E_VEL, E_TH, E_THD = 0.01, 0.2, 0.01, 0.1
 E_VREF, E_PREVIEW1, E_PREVIEW2, E_WIND = 0.5, 0.05, 0.15, 100.0
 OBS_CLIP = 10.0
+PREVIEW_NEAR, PREVIEW_FAR = 0.1, 0.3  # reference preview horizons in the observation [s]
 
 _S_STEP = STATE["step"]
 _S_STATUS = STATE["status"]
@@ -651,8 +649,8 @@ _P_BOX = PLANT["box"].start
 
 
 @njit(cache=True, error_model="numpy")
-def _reference_at(traj, t, out):
-    seg = np.empty(12)
+def _reference_at(traj, t, seg, out):
+    """Reference at an arbitrary time t (segment found from the start; ``seg`` is scratch)."""
     hint = 0
     nseg = int(traj[0])
     while hint + 1 < nseg and t >= traj[1 + (hint + 1) * SW]:
@@ -665,14 +663,15 @@ def _reference_at(traj, t, out):
 def _observe(states, plants, trajs, aux, residual, noise, steps, pos_noise, vel_noise, duration, privileged, out):
     ref1 = np.empty(9)
     ref2 = np.empty(9)
+    seg = np.empty(12)
     for b in range(out.shape[0]):
         st = states[b]
         ax = aux[b]
         pl = plants[b]
         o = out[b]
         t = st[_S_STEP] * pl[_P_DT]
-        _reference_at(trajs[b], t + 0.1, ref1)
-        _reference_at(trajs[b], t + 0.3, ref2)
+        _reference_at(trajs[b], t + PREVIEW_NEAR, seg, ref1)
+        _reference_at(trajs[b], t + PREVIEW_FAR, seg, ref2)
         umax = pl[_P_UMAX]
         box0 = _P_BOX
         j = min(steps[b], noise.shape[1] - 1)
