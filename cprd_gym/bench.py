@@ -2,7 +2,8 @@
 
 Run ``python -m cprd_gym.bench``. It compiles ``shared/bench/limit.c`` with
 ``gcc -O2 -march=native`` in the same invocation, runs it, and prints ns per 10 kHz substep for one
-system, per system in a batch of 64, a pure-numpy loop of the same model, and the ratios to C.
+system, per system in a batch of 64, a pure-numpy loop of the same model, the same two kernel figures
+with elastic ropes, and the ratios to C.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ from .dynamics import forward_acceleration
 from .kinematics import jacobian, motor_angles
 from .params import CPRDParams
 from .simulator import build_system
-from .trajectory import paper_line
+from .trajectory import Move, Trajectory, paper_line
 
 
 def find_limit_c() -> Path | None:
@@ -55,7 +56,16 @@ def c_limit_ns(source: Path | None = None, repeats: int = 3) -> float | None:
 
 def _system(params: CPRDParams):
     # A long hold-then-line reference and the paper's wind, as in the C loop (which holds still).
+    if params.rope_model == "elastic":
+        # real ropes go slack under the paper's 200 N wind at its start corner: hold at a taut pose
+        hold = Trajectory([Move((2.0, 1.4, -0.8), (2.0, 1.4, -0.8), 0.0, 1.0, 0.5)], 1e6)
+        return build_system(params, hold, Disturbance.steady((20.0, 10.0, 0.0)), duration=1.0)
     return build_system(params, paper_line(duration=1e6), Disturbance.paper(), duration=1.0)
+
+
+def _check_ok(state: np.ndarray) -> None:
+    if np.any(np.atleast_2d(state)[:, K.STATE["status"]] != 0):
+        raise RuntimeError("benchmark system left the safe state: its timings would be wrong")
 
 
 def _best_of(repeats: int, measure) -> float:
@@ -79,7 +89,9 @@ def kernel_single_ns(
             K.advance(*args, substeps_per_call, s.aux, log, 1)
         return (time.perf_counter() - t0) / (calls * substeps_per_call) * 1e9
 
-    return _best_of(repeats, measure)
+    best = _best_of(repeats, measure)
+    _check_ok(s.state)
+    return best
 
 
 def kernel_batch_ns(
@@ -98,7 +110,9 @@ def kernel_batch_ns(
             K.advance_batch(*arrays, zero, zero, zero, substeps_per_call, aux)
         return (time.perf_counter() - t0) / (calls * substeps_per_call * batch) * 1e9
 
-    return _best_of(repeats, measure)
+    best = _best_of(repeats, measure)
+    _check_ok(arrays[0])
+    return best
 
 
 def numpy_loop_ns(params: CPRDParams, substeps: int = 2000) -> float:
@@ -130,6 +144,11 @@ def main(argv: list[str] | None = None) -> None:
         ("kernel, 1 system, 100 substeps/call", kernel_single_ns(params, total=args.substeps)),
         ("kernel, batch of 64, per system", kernel_batch_ns(params, total=args.substeps)),
         ("pure numpy loop", numpy_loop_ns(params)),
+    ]
+    elastic = params.replace(rope_model="elastic", load_share=1.0)
+    rows += [
+        ("elastic ropes, 1 system, 100 substeps/call", kernel_single_ns(elastic, total=args.substeps)),
+        ("elastic ropes, batch of 64, per system", kernel_batch_ns(elastic, total=args.substeps)),
     ]
     print(
         f"C limit (gcc -O2 -march=native): {c_ns:.1f} ns/substep"

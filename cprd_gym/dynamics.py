@@ -123,3 +123,86 @@ def ideal_voltage_along(p: np.ndarray, p_dot: np.ndarray, p_ddot: np.ndarray, pa
     F = params.carrier_mass * (p_ddot - gravity(params))
     M_d = params.load_share * np.linalg.solve(np.transpose(J, (0, 2, 1)), F[:, :, None])[:, :, 0]
     return params.G_v * theta_ddot + params.L_v * theta_dot + params.S_v * M_d
+
+
+# Elastic ropes -------------------------------------------------------------------------------------
+def rope_coordinates(p: np.ndarray, params: CPRDParams) -> np.ndarray:
+    """Geometric rope lengths x = C L(p) per motor [m] (what each rope must span)."""
+    return ROPE_INCIDENCE @ rope_lengths(p, params)
+
+
+def elastic_rope_forces(
+    p: np.ndarray, p_dot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray, params: CPRDParams
+) -> np.ndarray:
+    """Generalized force of each elastic rope coordinate [N]: (EA / l) (stretch + tau stretch rate).
+
+    Signed, like the rigid model's f = -M_d / (diamond R); the segment tensions are C^T f.
+    """
+    R = params.R
+    ell = R * np.asarray(theta)
+    stretch = rope_coordinates(p, params) - ell
+    rate = R * (jacobian(p, params) @ np.asarray(p_dot)) - R * np.asarray(theta_dot)
+    return params.rope_stiffness / ell * (stretch + params.rope_damping * rate)
+
+
+def elastic_accelerations(
+    p: np.ndarray,
+    p_dot: np.ndarray,
+    theta: np.ndarray,
+    theta_dot: np.ndarray,
+    u: np.ndarray,
+    wind: np.ndarray,
+    params: CPRDParams,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(p_ddot, theta_ddot, segment tensions) of the elastic model (numpy reference of the kernel).
+
+    Segment tensions T = C^T f, a segment that would push carries 0 (slack); the carrier feels
+    -sum_j T_j u_j; the winches feel f + EA eps^2 / 2 when all segments are taut (the
+    potential-consistent force) and (C C^T)^-1 C T otherwise.
+    """
+    R = params.R
+    f = elastic_rope_forces(p, p_dot, theta, theta_dot, params)
+    T = ROPE_INCIDENCE.T @ f
+    if np.all(T >= 0.0):
+        ell = R * np.asarray(theta)
+        eps = (rope_coordinates(p, params) - ell) / ell
+        fm = f + 0.5 * params.rope_stiffness * eps**2
+    else:
+        T = np.maximum(T, 0.0)
+        fm = np.linalg.solve(ROPE_INCIDENCE @ ROPE_INCIDENCE.T, ROPE_INCIDENCE @ T)
+    p_ddot = (np.asarray(wind) - unit_vectors(p, params).T @ T) / params.carrier_mass + gravity(params)
+    theta_ddot = (np.asarray(u) - params.L_v * np.asarray(theta_dot) + params.S_v * R * fm) / params.G_v
+    return p_ddot, theta_ddot, T
+
+
+def elastic_rest_angles(p: np.ndarray, params: CPRDParams, wind: np.ndarray | None = None) -> np.ndarray:
+    """Motor angles at which elastic ropes hold the carrier at rest at p (static, no damping) [rad].
+
+    The static generalized rope forces solve J^T (R f) = m_c g_vec + W (as in the rigid model with
+    diamond = 1); rope coordinate k is then stretched by f_k l_k / EA, so it has paid out
+    l_k = x_k EA / (EA + f_k). Where some segment tension C^T f is negative no taut equilibrium
+    exists; the carrier then starts from these angles and finds its own.
+    """
+    J = jacobian(p, params)
+    w = np.zeros(3) if wind is None else np.asarray(wind, dtype=np.float64)
+    f = np.linalg.solve(J.T, params.carrier_mass * gravity(params) + w) / params.R
+    ell = rope_coordinates(p, params) * params.rope_stiffness / (params.rope_stiffness + f)
+    return ell / params.R
+
+
+def elastic_energy(
+    p: np.ndarray, p_dot: np.ndarray, theta: np.ndarray, theta_dot: np.ndarray, params: CPRDParams
+) -> float:
+    """Mechanical energy of the elastic model [J]: carrier and rotor kinetic energy, gravity, and the
+    strain energy EA stretch^2 / (2 l) of every rope coordinate (conserved without damping, friction
+    and slack)."""
+    R = params.R
+    ell = R * np.asarray(theta)
+    stretch = rope_coordinates(p, params) - ell
+    rotor = np.asarray(params.rotor_inertia)
+    return float(
+        0.5 * params.carrier_mass * np.dot(p_dot, p_dot)
+        + 0.5 * np.sum(rotor * np.asarray(theta_dot) ** 2)
+        + params.carrier_mass * params.g * p[2]
+        + np.sum(params.rope_stiffness * stretch**2 / (2.0 * ell))
+    )

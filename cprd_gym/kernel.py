@@ -11,7 +11,13 @@ radii and motor constants, so calibration error can be simulated. Encoders measu
 angles plus a constant offset (set by homing at the start pose).
 
 Equations: see :mod:`cprd_gym.dynamics` (the numpy reference this kernel is tested against).
-Integration: semi-implicit Euler at dt, as in the paper's 10 kHz loop.
+Integration: semi-implicit Euler at dt, as in the paper's 10 kHz loop. Rope models: ``rigid`` (the
+paper; the motor angles follow the carrier's pose and the accelerations come from one exact 3x3 solve)
+or ``elastic`` (motors and carrier each have their own state, coupled by spring-damper ropes with
+explicit forces; ``n_inner`` semi-implicit Euler steps of dt / n_inner per control substep, chosen by
+:func:`cprd_gym.simulator.elastic_inner_steps` so that stiff ropes stay stable while the PD and the
+wind are held for the 10 kHz substep). An actuation delay of ``delay`` whole substeps shifts every
+residual the agent sends by that much.
 """
 
 from __future__ import annotations
@@ -51,6 +57,11 @@ PLANT, NP = _layout(
     ("margin", 1),
     ("z_min", 1),
     ("det_min", 1),
+    ("elastic", 1),
+    ("EA", 1),
+    ("tau", 1),
+    ("n_inner", 1),
+    ("delay", 1),
 )
 # Controller (reference frame) vector ---------------------------------------------------------------
 CTRL, NQ = _layout(
@@ -69,7 +80,23 @@ CTRL, NQ = _layout(
     ("offset", 3),
 )
 # State vector ------------------------------------------------------------------------------------
-STATE, NS = _layout(("p", 3), ("pd", 3), ("theta_ref", 3), ("step", 1), ("segment", 1), ("status", 1))
+# theta / theta_dot are the motors' own state, used by the elastic rope model only (the rigid model
+# derives them from the carrier's pose); rate_prev / du_prev are the residuals still in the actuator
+# pipeline when the plant has an actuation delay.
+STATE, NS = _layout(
+    ("p", 3),
+    ("pd", 3),
+    ("theta_ref", 3),
+    ("step", 1),
+    ("segment", 1),
+    ("status", 1),
+    ("theta", 3),
+    ("theta_dot", 3),
+    ("rate_prev", 3),
+    ("du_prev", 3),
+)
+_S_TH, _S_THD = STATE["theta"].start, STATE["theta_dot"].start
+_S_RATE_PREV, _S_DU_PREV = STATE["rate_prev"].start, STATE["du_prev"].start
 # Per-call outputs --------------------------------------------------------------------------------
 AUX, NA = _layout(
     ("p_ref", 3),
@@ -128,6 +155,7 @@ STATUS_NAMES = {
 _P_A, _P_R, _P_GV, _P_LV, _P_SV, _P_RR, _P_CE = (PLANT[k].start for k in ("anchors", "R", "Gv", "Lv", "Sv", "Rr", "CE"))
 _P_MC, _P_SH, _P_G, _P_UMAX, _P_DT = (PLANT[k] for k in ("mc", "share", "g", "umax", "dt"))
 _P_BOX, _P_MARGIN, _P_ZMIN, _P_DETMIN = PLANT["box"].start, PLANT["margin"], PLANT["z_min"], PLANT["det_min"]
+_P_ELASTIC, _P_EA, _P_TAU, _P_NINNER, _P_DELAY = (PLANT[k] for k in ("elastic", "EA", "tau", "n_inner", "delay"))
 _Q_A, _Q_R, _Q_GV, _Q_LV, _Q_SV = (CTRL[k].start for k in ("anchors", "R", "Gv", "Lv", "Sv"))
 _Q_MC, _Q_SH, _Q_G, _Q_COUPLED, _Q_FF = (CTRL[k] for k in ("mc", "share", "g", "coupled", "feedforward"))
 _Q_KP, _Q_KV, _Q_OFF = CTRL["Kp"].start, CTRL["Kv"].start, CTRL["offset"].start
@@ -281,6 +309,74 @@ def _solve3(M, b, x):
     return det
 
 
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+def _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, L, U, J, jd, ten, fm, acc, thdd):
+    """Elastic ropes: segment tensions, carrier and motor accelerations at the current state.
+
+    Rope coordinate k has paid out the unstretched length l_k = R_k theta_k and spans x_k = (C L(p))_k;
+    its spring-damper gives the generalized force f_k = (EA / l_k) (s_k + tau ds_k/dt), s_k = x_k - l_k.
+    Like the rigid model's, f_k may be negative (motors 1 and 2 wind one side and unwind the other);
+    what must not be negative is a segment tension T = C^T f. A segment that would push goes slack:
+    its tension is 0, the carrier feels -sum_j T_j u_j of the remaining ones, and the winches feel the
+    generalized forces closest to those tensions, (C C^T)^-1 C T. All taut, the winches feel the
+    potential-consistent f_k + EA eps_k^2 / 2 (-dV/dl of V = EA s^2 / (2 l)), so that the undamped,
+    frictionless system conserves energy exactly; the extra term is O(eps) relative (< 1e-3 here).
+    Fills L, U, J, jd (geometry at p), ten (segment tensions), fm (winch forces), acc and thdd;
+    returns the number of slack segments.
+    """
+    _geometry(p0, p1, p2, v0, v1, v2, plant, _P_A, _P_R, L, U, J, jd)
+    ea = plant[_P_EA]
+    tau = plant[_P_TAU]
+    f0 = f1 = f2 = 0.0
+    e0 = e1 = e2 = 0.0
+    for k in range(3):
+        r = plant[_P_R + k]
+        if k == 0:
+            x = L[1] + L[2]
+        elif k == 1:
+            x = L[2] + L[3]
+        else:
+            x = L[0] + L[1] + L[2] + L[3]
+        xd = r * (J[k, 0] * v0 + J[k, 1] * v1 + J[k, 2] * v2)
+        ell = r * state[_S_TH + k]
+        stretch = x - ell
+        fk = ea / ell * (stretch + tau * (xd - r * state[_S_THD + k]))
+        eps = stretch / ell
+        if k == 0:
+            f0, e0 = fk, eps
+        elif k == 1:
+            f1, e1 = fk, eps
+        else:
+            f2, e2 = fk, eps
+    ten[0] = f2
+    ten[1] = f0 + f2
+    ten[2] = f0 + f1 + f2
+    ten[3] = f1 + f2
+    slack = 0
+    for j in range(4):
+        if ten[j] < 0.0:
+            ten[j] = 0.0
+            slack += 1
+    if slack == 0:
+        fm[0] = f0 + 0.5 * ea * e0 * e0
+        fm[1] = f1 + 0.5 * ea * e1 * e1
+        fm[2] = f2 + 0.5 * ea * e2 * e2
+    else:
+        fm[0] = 0.5 * (ten[1] + ten[2] - ten[0] - ten[3])
+        fm[1] = 0.5 * (ten[2] + ten[3] - ten[0] - ten[1])
+        fm[2] = 0.75 * ten[0] + 0.25 * (ten[1] - ten[2] + ten[3])
+    mc = plant[_P_MC]
+    for c in range(3):
+        pull = ten[0] * U[0, c] + ten[1] * U[1, c] + ten[2] * U[2, c] + ten[3] * U[3, c]
+        acc[c] = (wind[c] - pull) / mc
+    acc[2] -= plant[_P_G]
+    for k in range(3):
+        thdd[k] = (u[k] - plant[_P_LV + k] * state[_S_THD + k] + plant[_P_SV + k] * plant[_P_R + k] * fm[k]) / plant[
+            _P_GV + k
+        ]
+    return slack
+
+
 @njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
 def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux, log, log_every):
     """Advance one system by up to ``n_sub`` substeps (stops early on a failure status).
@@ -324,6 +420,12 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
     th = np.empty(3)
     ten = np.empty(4)
     wind = np.empty(3)
+    rope_t = np.zeros(4)  # elastic model: segment tensions
+    rope_fm = np.zeros(3)  # elastic model: force of each rope on its winch
+    thdd_e = np.zeros(3)  # elastic model: motor accelerations
+    elastic = plant[_P_ELASTIC] > 0.5
+    n_inner = int(plant[_P_NINNER]) if elastic else 1
+    delay = int(plant[_P_DELAY])
 
     dt = plant[_P_DT]
     mc = plant[_P_MC]
@@ -417,21 +519,31 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
                     mdn[k] = share_q * fk[k] / Jq[k, k]
                     unom[k] = ctrl[_Q_GV + k] * thdd + ctrl[_Q_LV + k] * thdr[k] + ctrl[_Q_SV + k] * mdn[k]
         # Plant geometry and measured motor state --------------------------------------------------
-        _geometry(p0, p1, p2, v0, v1, v2, plant, _P_A, _P_R, Lp, Up, Jp, jdp)
-        th[0] = (Lp[1] + Lp[2]) * ir0 + ctrl[_Q_OFF]
-        th[1] = (Lp[2] + Lp[3]) * ir1 + ctrl[_Q_OFF + 1]
-        th[2] = (Lp[0] + Lp[1] + Lp[2] + Lp[3]) * ir2 + ctrl[_Q_OFF + 2]
-        for k in range(3):
-            thd[k] = Jp[k, 0] * v0 + Jp[k, 1] * v1 + Jp[k, 2] * v2
-        # Local PD (2.19), residuals, saturation --------------------------------------------------
+        if elastic:
+            for k in range(3):
+                th[k] = state[_S_TH + k] + ctrl[_Q_OFF + k]
+                thd[k] = state[_S_THD + k]
+        else:
+            _geometry(p0, p1, p2, v0, v1, v2, plant, _P_A, _P_R, Lp, Up, Jp, jdp)
+            th[0] = (Lp[1] + Lp[2]) * ir0 + ctrl[_Q_OFF]
+            th[1] = (Lp[2] + Lp[3]) * ir1 + ctrl[_Q_OFF + 1]
+            th[2] = (Lp[0] + Lp[1] + Lp[2] + Lp[3]) * ir2 + ctrl[_Q_OFF + 2]
+            for k in range(3):
+                thd[k] = Jp[k, 0] * v0 + Jp[k, 1] * v1 + Jp[k, 2] * v2
+        # Local PD (2.19), residuals (delayed by `delay` substeps), saturation ----------------------
         for k in range(3):
             e0 = thr[k] - th[k]
             mot_sq += e0 * e0
-            e = e0 + dth[k] + dth_rate[k] * (i * dt)
+            if i >= delay:
+                e = e0 + dth[k] + dth_rate[k] * ((i - delay) * dt)
+                duk = du[k]
+            else:  # the previous ramp and voltage residual are still in the actuator's pipeline
+                e = e0 + dth[k] + state[_S_RATE_PREV + k] * ((i - delay) * dt)
+                duk = state[_S_DU_PREV + k]
             upd[k] = ctrl[_Q_KP + k] * e + ctrl[_Q_KV + k] * (thdr[k] - thd[k])
             if ff:
                 upd[k] += unom[k]
-            uk = upd[k] + du[k]
+            uk = upd[k] + duk
             if uk > umax:
                 uk = umax
             elif uk < -umax:
@@ -456,34 +568,47 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
             fr = kf - kg
             for k in range(3):
                 wind[k] += gust[kg, k] * (1.0 - fr) + gust[kg + 1, k] * fr
-        # Coupled dynamics, solved exactly: (mc I + J^T diag(Jr/share) J) p_ddot = J^T drive + mc g + W
-        for k in range(3):
-            b[k] = (u[k] - plant[_P_LV + k] * thd[k] - plant[_P_GV + k] * jdp[k]) * drive[k]
-        for r in range(3):
-            for c in range(r, 3):
-                s_ = Jp[0, r] * Jp[0, c] * jr[0] + Jp[1, r] * Jp[1, c] * jr[1] + Jp[2, r] * Jp[2, c] * jr[2]
-                if r == c:
-                    s_ += mc
-                M[r, c] = s_
-                M[c, r] = s_
-        rhs0 = Jp[0, 0] * b[0] + Jp[1, 0] * b[1] + Jp[2, 0] * b[2] + wind[0]
-        rhs1 = Jp[0, 1] * b[0] + Jp[1, 1] * b[1] + Jp[2, 1] * b[2] + wind[1]
-        rhs2 = Jp[0, 2] * b[0] + Jp[1, 2] * b[1] + Jp[2, 2] * b[2] + wind[2] - mc * g
-        b[0], b[1], b[2] = rhs0, rhs1, rhs2
-        _solve3(M, b, acc)
-        # Rope tensions from the motor balance (2.8): M_d = (u - G_v theta_ddot - L_v theta_dot) / S_v
-        for k in range(3):
-            thdd = Jp[k, 0] * acc[0] + Jp[k, 1] * acc[1] + Jp[k, 2] * acc[2] + jdp[k]
-            md[k] = (u[k] - plant[_P_GV + k] * thdd - plant[_P_LV + k] * thd[k]) * inv_sv[k]
-            b[k] = -md[k] * rope[k]  # generalized rope force f_k
-        ten[0] = b[2]
-        ten[1] = b[0] + b[2]
-        ten[2] = b[0] + b[1] + b[2]
-        ten[3] = b[1] + b[2]
+        if elastic:
+            # Elastic ropes: explicit forces; integrated below (n_inner steps of dt / n_inner)
+            n_slack = _elastic_step(
+                p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd_e
+            )
+            for k in range(3):
+                md[k] = -plant[_P_R + k] * rope_fm[k]
+        else:
+            # Coupled dynamics, solved exactly: (mc I + J^T diag(Jr/share) J) p_ddot = J^T drive + mc g + W
+            for k in range(3):
+                b[k] = (u[k] - plant[_P_LV + k] * thd[k] - plant[_P_GV + k] * jdp[k]) * drive[k]
+            for r in range(3):
+                for c in range(r, 3):
+                    s_ = Jp[0, r] * Jp[0, c] * jr[0] + Jp[1, r] * Jp[1, c] * jr[1] + Jp[2, r] * Jp[2, c] * jr[2]
+                    if r == c:
+                        s_ += mc
+                    M[r, c] = s_
+                    M[c, r] = s_
+            rhs0 = Jp[0, 0] * b[0] + Jp[1, 0] * b[1] + Jp[2, 0] * b[2] + wind[0]
+            rhs1 = Jp[0, 1] * b[0] + Jp[1, 1] * b[1] + Jp[2, 1] * b[2] + wind[1]
+            rhs2 = Jp[0, 2] * b[0] + Jp[1, 2] * b[1] + Jp[2, 2] * b[2] + wind[2] - mc * g
+            b[0], b[1], b[2] = rhs0, rhs1, rhs2
+            _solve3(M, b, acc)
+            # Rope tensions from the motor balance (2.8): M_d = (u - G_v theta_ddot - L_v theta_dot) / S_v
+            for k in range(3):
+                thdd = Jp[k, 0] * acc[0] + Jp[k, 1] * acc[1] + Jp[k, 2] * acc[2] + jdp[k]
+                md[k] = (u[k] - plant[_P_GV + k] * thdd - plant[_P_LV + k] * thd[k]) * inv_sv[k]
+                b[k] = -md[k] * rope[k]  # generalized rope force f_k
+            n_slack = 0
+        if elastic:
+            for j in range(4):
+                ten[j] = rope_t[j]
+        else:
+            ten[0] = b[2]
+            ten[1] = b[0] + b[2]
+            ten[2] = b[0] + b[1] + b[2]
+            ten[3] = b[1] + b[2]
         tmin = min(min(ten[0], ten[1]), min(ten[2], ten[3]))
         if tmin < min_t:
             min_t = tmin
-        if tmin < 0.0:
+        if tmin < 0.0 or n_slack > 0:
             slack += 1.0
         # Statistics --------------------------------------------------------------------------------
         ex, ey, ez = p0 - ref[0], p1 - ref[1], p2 - ref[2]
@@ -531,12 +656,29 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
         if not coupled:
             for k in range(3):
                 state[6 + k] += thdr[k] * dt
-        v0 += acc[0] * dt
-        v1 += acc[1] * dt
-        v2 += acc[2] * dt
-        p0 += v0 * dt
-        p1 += v1 * dt
-        p2 += v2 * dt
+        if elastic:
+            h = dt / n_inner
+            for r in range(n_inner):
+                if r > 0:
+                    _elastic_step(
+                        p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd_e
+                    )
+                v0 += acc[0] * h
+                v1 += acc[1] * h
+                v2 += acc[2] * h
+                p0 += v0 * h
+                p1 += v1 * h
+                p2 += v2 * h
+                for k in range(3):
+                    state[_S_THD + k] += thdd_e[k] * h
+                    state[_S_TH + k] += state[_S_THD + k] * h
+        else:
+            v0 += acc[0] * dt
+            v1 += acc[1] * dt
+            v2 += acc[2] * dt
+            p0 += v0 * dt
+            p1 += v1 * dt
+            p2 += v2 * dt
         step += 1.0
         done += 1
         det_j = (
@@ -566,6 +708,9 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
     state[9] = step
     state[10] = hint
     state[11] = status
+    for k in range(3):  # what the actuator pipeline holds for the next call's first `delay` substeps
+        state[_S_RATE_PREV + k] = dth_rate[k]
+        state[_S_DU_PREV + k] = du[k]
     n = max(done, 1)
     for k in range(3):
         aux[A_P_REF + k] = ref[k]

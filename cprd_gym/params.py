@@ -16,6 +16,7 @@ Triple = tuple[float, float, float]
 # Segment-to-motor incidence (2.5): motor 1 winds h+m, motor 2 m+n, motor 3 k+h+m+n.
 ROPE_INCIDENCE = np.array([[0, 1, 1, 0], [0, 0, 1, 1], [1, 1, 1, 1]], dtype=np.float64)
 SEGMENT_NAMES = ("k", "h", "m", "n")
+ROPE_MODELS = ("rigid", "elastic")
 
 
 def _triple(value: float | Triple) -> Triple:
@@ -57,6 +58,18 @@ class CPRDParams:
     :param dt: integration and local PD period [s] (paper 1e-4).
     :param g: gravitational acceleration [m/s^2].
     :param anchor_offsets: displacement of anchors K, H, M, N from the box corners [m], 4x3.
+    :param rope_model: ``"rigid"`` (the paper: rope coordinates follow the geometry exactly) or
+        ``"elastic"``: each motor has its own state (theta, theta_dot) and each rope is a spring-damper
+        between the unstretched length it has paid out, R_k theta_k, and the geometric length
+        (C L(p))_k, carrying tension f_k = EA (x_k - R_k theta_k) / (R_k theta_k) + damping, and zero
+        when slack (ropes cannot push). The carrier is a point mass pulled by the segment tensions;
+        every motor carries its rope's full tension (the elastic model has no ``load_share``: its rigid
+        limit is ``load_share = 1``).
+    :param rope_stiffness: axial stiffness EA of each rope [N]. Assumption: 1e5 N, a 2-3 mm synthetic
+        fibre (Dyneema-class) rope; a rope of length l then has spring rate EA / l.
+    :param rope_damping: Kelvin-Voigt time constant tau of the rope material [s]: damping force
+        (EA / l) tau * d(stretch)/dt. Assumption: 2e-3 s, about 2-5 % of critical damping on the
+        carrier's rope modes (fibre ropes).
     """
 
     d: float = 3.2
@@ -78,6 +91,9 @@ class CPRDParams:
     anchor_offsets: tuple[Triple, Triple, Triple, Triple] = field(
         default=((0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     )
+    rope_model: str = "rigid"
+    rope_stiffness: float = 1.0e5
+    rope_damping: float = 2.0e-3
 
     def __post_init__(self) -> None:
         for name in (
@@ -99,6 +115,8 @@ class CPRDParams:
         self._validate()
 
     def _validate(self) -> None:
+        if self.rope_model not in ROPE_MODELS:
+            raise ValueError(f"CPRDParams.rope_model must be one of {ROPE_MODELS}, got {self.rope_model!r}")
         positive = (
             "d",
             "s",
@@ -114,8 +132,11 @@ class CPRDParams:
             "back_emf",
             "torque_constant",
             "rotor_inertia",
+            "rope_stiffness",
         )
         for f in dataclasses.fields(self):
+            if f.name == "rope_model":
+                continue
             values = np.ravel(np.asarray(getattr(self, f.name), dtype=np.float64))
             if not np.all(np.isfinite(values)):
                 raise ValueError(f"CPRDParams.{f.name} must be finite, got {getattr(self, f.name)!r}")
@@ -123,6 +144,8 @@ class CPRDParams:
                 raise ValueError(f"CPRDParams.{f.name} must be > 0, got {getattr(self, f.name)!r}")
         if np.any(np.asarray(self.viscous_friction) < 0.0):
             raise ValueError(f"CPRDParams.viscous_friction must be >= 0, got {self.viscous_friction!r}")
+        if self.rope_damping < 0.0:
+            raise ValueError(f"CPRDParams.rope_damping must be >= 0 s, got {self.rope_damping!r}")
         if not 0.0 < self.load_share <= 1.0:
             raise ValueError(f"CPRDParams.load_share must be in (0, 1], got {self.load_share!r}")
         if self.dt > 1e-2:
@@ -202,4 +225,4 @@ def paper_params(**overrides: object) -> CPRDParams:
     return CPRDParams().replace(**overrides) if overrides else CPRDParams()
 
 
-__all__ = ["CPRDParams", "ROPE_INCIDENCE", "SEGMENT_NAMES", "paper_params"]
+__all__ = ["CPRDParams", "ROPE_INCIDENCE", "ROPE_MODELS", "SEGMENT_NAMES", "paper_params"]

@@ -8,6 +8,7 @@ import numpy as np
 
 from . import kernel as K
 from .disturbances import Disturbance
+from .dynamics import elastic_rest_angles
 from .kinematics import motor_angles
 from .params import CPRDParams
 from .trajectory import Trajectory
@@ -50,7 +51,35 @@ class Safety:
     det_min: float = 1e-3
 
 
-def pack_plant(params: CPRDParams, safety: Safety = Safety()) -> np.ndarray:
+# Stability of the elastic ropes' explicit integration: keep omega h below this (semi-implicit Euler is
+# stable up to omega h = 2 without damping; the margin covers damping and pose changes).
+ELASTIC_OMEGA_H = 0.5
+
+
+def elastic_inner_steps(params: CPRDParams) -> int:
+    """Integration steps per control substep the elastic ropes need to be stable at ``params.dt``.
+
+    Bounds the highest natural frequency over the whole box: the carrier sees spring rates
+    EA / l_k along w_k = (C U)_k with |w_k| <= 2, 2, 4 segments and l_k no shorter than the anchor
+    distances it spans (HM, MN and both diagonals), the motors see EA R_k^2 / (l_k J_r). With
+    h = dt / n the method needs omega h <= 0.5 and omega^2 tau h <= 0.5 (the explicit damper).
+    Returns 1 for the default rope (EA = 1e5 N: omega < 240 rad/s, omega dt = 0.024).
+    """
+    shortest = np.array([params.s, params.d, 2.0 * np.hypot(params.d, params.s)])
+    w2 = np.array([4.0, 4.0, 16.0])
+    rates = params.rope_stiffness / shortest
+    motor = np.max(rates * params.R**2 / np.asarray(params.rotor_inertia))
+    omega2 = float(np.sum(rates * w2) / params.carrier_mass + motor)
+    omega = np.sqrt(omega2)
+    need = max(omega * params.dt / ELASTIC_OMEGA_H, omega2 * params.rope_damping * params.dt / ELASTIC_OMEGA_H)
+    return max(1, int(np.ceil(need)))
+
+
+def pack_plant(params: CPRDParams, safety: Safety = Safety(), delay: int = 0) -> np.ndarray:
+    """Pack the true rig for the kernel.
+
+    :param delay: actuation delay of the residuals [whole substeps of dt], 0 <= delay < agent period.
+    """
     out = np.zeros(K.NP)
     out[K.PLANT["anchors"]] = params.anchors.ravel()
     out[K.PLANT["R"]] = params.R
@@ -68,6 +97,11 @@ def pack_plant(params: CPRDParams, safety: Safety = Safety()) -> np.ndarray:
     out[K.PLANT["margin"]] = safety.margin
     out[K.PLANT["z_min"]] = safety.z_min
     out[K.PLANT["det_min"]] = safety.det_min
+    out[K.PLANT["elastic"]] = float(params.rope_model == "elastic")
+    out[K.PLANT["EA"]] = params.rope_stiffness
+    out[K.PLANT["tau"]] = params.rope_damping
+    out[K.PLANT["n_inner"]] = elastic_inner_steps(params) if params.rope_model == "elastic" else 1
+    out[K.PLANT["delay"]] = int(delay)
     return out
 
 
@@ -126,26 +160,36 @@ def build_system(
     p0: np.ndarray | None = None,
     safety: Safety = Safety(),
     duration: float | None = None,
+    delay: int = 0,
 ) -> System:
     """Pack a plant, its controller and one disturbance realisation; the carrier starts at rest.
 
+    With elastic ropes the motors start where the ropes hold the carrier statically at p0 (stretched
+    by gravity), so the episode starts in equilibrium apart from the wind.
+
     :param p0: initial carrier position (default: the trajectory's start); must lie in the box.
     :param rng: source of the gust realisation (needed only when the disturbance has gusts).
+    :param delay: actuation delay of the residuals [substeps] (see :func:`pack_plant`).
     """
     disturbance = Disturbance.none() if disturbance is None else disturbance
     controller = ControllerConfig() if controller is None else controller
     model = params if controller.model is None else controller.model
     start = trajectory.start if p0 is None else np.asarray(p0, dtype=np.float64)
     params.check_position(start, "p0")
-    # Homing: encoders are zeroed so that the measured angles at the start pose equal the model's.
-    offset = motor_angles(trajectory.start, model) - motor_angles(trajectory.start, params)
     state = np.zeros(K.NS)
     state[K.STATE["p"]] = start
     state[K.STATE["theta_ref"]] = motor_angles(trajectory.start, model)
+    if params.rope_model == "elastic":
+        state[K.STATE["theta"]] = elastic_rest_angles(start, params)
+        true_angles = elastic_rest_angles(trajectory.start, params)
+    else:
+        true_angles = motor_angles(trajectory.start, params)
+    # Homing: encoders are zeroed so that the measured angles at the start pose equal the model's.
+    offset = motor_angles(trajectory.start, model) - true_angles
     spec, gust = disturbance.sample(rng, trajectory.duration if duration is None else duration)
     return System(
         state=state,
-        plant=pack_plant(params, safety),
+        plant=pack_plant(params, safety, delay),
         ctrl=pack_controller(model, controller, offset),
         traj=trajectory.pack(),
         spec=spec,
