@@ -4,12 +4,16 @@
 feedforward and every given model on each registered scenario with fixed evaluation seeds (disjoint
 from training seeds). Every controller sees the same episodes: the seed fixes the reference, the
 plant, the calibration error, the wind realisation and the sensor noise before any action is taken.
+Every controller is evaluated twice: as the scenario defines it, and with the env's domain
+randomisation (``randomize=True``: mass, motor constants, rope stiffness, sensor noise, actuation
+delay; rows marked ``[rand]`` and compared with ``PD [rand]``); ``--no-randomization`` skips the second.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import dataclasses
 import io
 import json
 import math
@@ -29,7 +33,8 @@ from .pd import CartesianIntegralPolicy, PDFeedforwardPolicy, PDPolicy
 
 EVAL_SEED0 = 1_000_000
 SCENARIO_IDS = tuple(cprd_gym.ENV_IDS)
-METRICS = ("rmse_mm", "max_mm", "motor_rms_mrad", "saturation_pct", "energy_J", "return", "failed")
+RANDOMIZED_SUFFIX = " [rand]"
+METRICS = ("rmse_mm", "max_mm", "motor_rms_mrad", "saturation_pct", "slack_pct", "energy_J", "return", "failed")
 
 
 @dataclass
@@ -100,6 +105,7 @@ def run_episode(env_id: str, controller: Controller, seed: int, keep_trace: bool
     obs, _ = env.reset(seed=seed)
     sq, motor, energy, ret, max_err = [], [], 0.0, 0.0, 0.0
     sat = np.zeros(3)
+    slack = 0
     trace_t, trace_e = [], []
     terminated = truncated = False
     steps = 0
@@ -109,6 +115,7 @@ def run_episode(env_id: str, controller: Controller, seed: int, keep_trace: bool
         motor.append(info["motor_error"] ** 2)
         max_err = max(max_err, info["max_error"])
         sat += info["saturation_fraction"]
+        slack += bool(info["slack"])
         energy += info["energy"]
         ret += reward
         steps += 1
@@ -124,6 +131,7 @@ def run_episode(env_id: str, controller: Controller, seed: int, keep_trace: bool
         "max_mm": 1e3 * max_err,
         "motor_rms_mrad": 1e3 * math.sqrt(float(np.mean(motor))),
         "saturation_pct": (100.0 * sat / steps).tolist(),
+        "slack_pct": 100.0 * slack / steps,
         "energy_J": energy,
         "return": ret,
         "failed": bool(terminated),
@@ -160,11 +168,11 @@ def summarise(episodes: list[dict]) -> list[dict]:
             vals = [np.mean(e[m]) if m == "saturation_pct" else float(e[m]) for e in eps]
             row[m], row[m + "_ci"] = mean_ci(vals)
         row["saturation_pct_per_motor"] = np.mean([e["saturation_pct"] for e in eps], axis=0).tolist()
-        if name == "PD":
-            pd_rmse[scen] = row["rmse_mm"]
+        if name in ("PD", "PD" + RANDOMIZED_SUFFIX):
+            pd_rmse[scen, name.endswith(RANDOMIZED_SUFFIX)] = row["rmse_mm"]
         rows.append(row)
     for row in rows:
-        base = pd_rmse.get(row["scenario"])
+        base = pd_rmse.get((row["scenario"], row["controller"].endswith(RANDOMIZED_SUFFIX)))
         row["rmse_vs_pd"] = row["rmse_mm"] / base if base else float("nan")
     return rows
 
@@ -172,15 +180,15 @@ def summarise(episodes: list[dict]) -> list[dict]:
 def markdown(rows: list[dict]) -> str:
     out = [
         "| scenario | controller | RMSE (mm) | max error (mm) | motor RMS error (mrad) | saturated 1/2/3 (%) "
-        "| energy (J) | return | failures | RMSE / PD |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| slack (%) | energy (J) | return | failures | RMSE / PD |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         sat = " / ".join(f"{s:.1f}" for s in r["saturation_pct_per_motor"])
         out.append(
             f"| {r['scenario']} | {r['controller']} | {r['rmse_mm']:.2f} ± {r['rmse_mm_ci']:.2f} "
             f"| {r['max_mm']:.2f} ± {r['max_mm_ci']:.2f} | {r['motor_rms_mrad']:.2f} | {sat} "
-            f"| {r['energy_J']:.0f} | {r['return']:.1f} ± {r['return_ci']:.1f} "
+            f"| {r['slack_pct']:.1f} | {r['energy_J']:.0f} | {r['return']:.1f} ± {r['return_ci']:.1f} "
             f"| {r['failed'] * r['episodes']:.0f}/{r['episodes']} "
             f"| {r['rmse_vs_pd']:.3f} |"
         )
@@ -239,6 +247,13 @@ def plots(out: Path, episodes: list[dict], rows: list[dict]) -> list[Path]:
     return written
 
 
+def randomized(ctrl: Controller) -> Controller:
+    """The same controller evaluated with the env's domain randomisation (``randomize=True``)."""
+    return dataclasses.replace(
+        ctrl, name=ctrl.name + RANDOMIZED_SUFFIX, env_kwargs={**ctrl.env_kwargs, "randomize": True}
+    )
+
+
 def run_benchmark(
     controllers: list[Controller],
     episodes: int = 10,
@@ -246,11 +261,18 @@ def run_benchmark(
     out: Path | None = None,
     seed0: int = EVAL_SEED0,
     make_plots: bool = True,
+    with_randomization: bool = True,
 ) -> tuple[list[dict], list[dict]]:
-    """Evaluate every controller on every scenario; optionally write table, JSON, CSV and plots."""
+    """Evaluate every controller on every scenario; optionally write table, JSON, CSV and plots.
+
+    With ``with_randomization`` every controller is evaluated a second time with the env's domain
+    randomisation (rows suffixed ``[rand]``, compared with ``PD [rand]``), on the same seeds.
+    """
     unknown = [s for s in scenarios if s not in gym.registry]
     if unknown:
         raise ValueError(f"unknown scenario id(s) {unknown}; valid: {list(SCENARIO_IDS)}")
+    if with_randomization:
+        controllers = list(controllers) + [randomized(c) for c in controllers]
     records = []
     for scen in scenarios:
         for ctrl in controllers:
@@ -288,6 +310,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--scenario", action="append", default=None, help=f"subset of {list(SCENARIO_IDS)}")
     parser.add_argument("--out", type=Path, default=Path("out/benchmark"), help="output folder")
     parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument(
+        "--no-randomization", action="store_true", help="skip the second pass with the env's domain randomisation"
+    )
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
@@ -295,12 +320,17 @@ def main(argv: list[str] | None = None) -> None:
     try:
         controllers += [load_model(m) for m in args.model]
         _, rows = run_benchmark(
-            controllers, args.episodes, tuple(args.scenario or SCENARIO_IDS), args.out, make_plots=not args.no_plots
+            controllers,
+            args.episodes,
+            tuple(args.scenario or SCENARIO_IDS),
+            args.out,
+            make_plots=not args.no_plots,
+            with_randomization=not args.no_randomization,
         )
     except ValueError as exc:
         parser.error(str(exc))
     print(markdown(rows))
-    print(f"wrote {args.out}/benchmark.md, episodes.json, episodes.csv and plots")
+    print(f"wrote {args.out}/benchmark.md, episodes.json, episodes.csv" + ("" if args.no_plots else " and plots"))
 
 
 if __name__ == "__main__":

@@ -12,6 +12,7 @@ ENV_IDS = {
     "CPRD-Paper1-v0": "paper1",
     "CPRD-Paper2-v0": "paper2",
     "CPRD-Saturating-v0": "saturating",
+    "CPRD-Elastic-v0": "elastic",
 }
 
 

@@ -36,7 +36,7 @@ from .kernel import (
     _task_step,
 )
 from .kinematics import jacobian, motor_angles
-from .scenarios import SCENARIOS, Episode, Scenario, draw_episode, randomised_values
+from .scenarios import SCENARIOS, Episode, Randomization, Scenario, draw_episode, randomised_values
 from .simulator import Safety, build_system
 
 ACTION_MODES = ("cartesian", "setpoint", "voltage")
@@ -62,6 +62,36 @@ OBS_FIELDS = (
 )
 PRIVILEGED_FIELD = ("wind", 3, "wind force on the carrier (privileged)", "N", E_WIND)
 OBS_DIM = sum(f[1] for f in OBS_FIELDS)
+# Observation sets: "errors" drops what says where the robot is and when (reference position, PD
+# command, phase), so that a policy must act on tracking errors and cannot key on the task's layout.
+OBSERVATION_SETS = {
+    "full": tuple(f[0] for f in OBS_FIELDS),
+    "errors": (
+        "pos_error",
+        "vel_error",
+        "motor_error",
+        "motor_rate_error",
+        "ref_velocity",
+        "preview_0.1s",
+        "preview_0.3s",
+        "saturation",
+        "residual",
+    ),
+}
+
+
+def observation_columns(observe: str, privileged: bool) -> np.ndarray:
+    """Columns of the full observation that the observation set ``observe`` keeps."""
+    if observe not in OBSERVATION_SETS:
+        raise ValueError(f"observe must be one of {sorted(OBSERVATION_SETS)}, got {observe!r}")
+    start, cols = 0, []
+    for name, size, *_ in OBS_FIELDS:
+        if name in OBSERVATION_SETS[observe]:
+            cols.extend(range(start, start + size))
+        start += size
+    if privileged:
+        cols.extend(range(OBS_DIM, OBS_DIM + PRIVILEGED_FIELD[1]))
+    return np.asarray(cols, dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -107,6 +137,10 @@ class TaskBatch:
     :param privileged: observe the wind force.
     :param safety: failure thresholds.
     :param feedforward: override the scenario's PD feedforward (PD + u^o baseline).
+    :param observe: observation set, ``"full"`` (every field of ``OBS_FIELDS``) or ``"errors"``
+        (without the reference position, the PD command and the phase; see ``OBSERVATION_SETS``).
+    :param randomize: domain randomisation at every reset (:class:`~cprd_gym.scenarios.Randomization`):
+        None or False (off), True (the documented defaults) or a mapping of its fields.
     """
 
     def __init__(
@@ -125,6 +159,8 @@ class TaskBatch:
         privileged: bool = False,
         safety: Safety | None = None,
         feedforward: bool | None = None,
+        randomize: bool | dict | Randomization | None = None,
+        observe: str = "full",
     ) -> None:
         if isinstance(scenario, str):
             if scenario not in SCENARIOS:
@@ -155,6 +191,11 @@ class TaskBatch:
             raise ValueError(f"residual_smoothing must be >= 0 s, got {residual_smoothing!r}")
         if num < 1:
             raise ValueError(f"num must be >= 1, got {num}")
+        self.randomization = Randomization.from_arg(randomize)
+        if self.randomization is not None and self.randomization.delay >= n_sub:
+            raise ValueError(
+                f"randomize.delay must be < the agent period in substeps ({n_sub}), got {self.randomization.delay}"
+            )
         self.num = num
         self.agent_period = n_sub * dt
         self.n_sub = n_sub
@@ -169,7 +210,10 @@ class TaskBatch:
         self.weights = weights or RewardWeights()
         self.privileged = privileged
         self.safety = safety or Safety(margin=0.0, z_min=0.05)
-        self.obs_dim = OBS_DIM + (PRIVILEGED_FIELD[1] if privileged else 0)
+        self.obs_columns = observation_columns(observe, privileged)
+        self._all_columns = len(self.obs_columns) == OBS_DIM + (PRIVILEGED_FIELD[1] if privileged else 0)
+        self.obs_dim = len(self.obs_columns)
+        self.observe = observe
         self.max_steps = int(math.ceil(scenario.duration / self.agent_period - 1e-9))
         self._dt = scenario.params.dt
         self.shadow = reward == "pd_relative"
@@ -184,7 +228,7 @@ class TaskBatch:
         self.prev_action = view["prev_action"][:num]
         self.gusts = np.zeros((rows, n_gust, 3))
         self.steps = np.zeros(num, dtype=np.int64)
-        self.obs = np.zeros((num, self.obs_dim), dtype=np.float64)
+        self.full_obs = np.zeros((num, OBS_DIM + (PRIVILEGED_FIELD[1] if privileged else 0)), dtype=np.float64)
         self.noise = np.zeros((num, self.max_steps + 1, 6))
         self.terms = np.zeros((num, len(TERM_NAMES)))
         self.reward = np.zeros(num)
@@ -197,8 +241,8 @@ class TaskBatch:
             n_sub,
             num,
             self.shadow,
-            scenario.position_noise,
-            scenario.velocity_noise,
+            1.0,  # sensor noise is drawn pre-scaled per episode (see _draw_noise)
+            1.0,
             scenario.duration,
             privileged,
         )
@@ -217,10 +261,11 @@ class TaskBatch:
             raise ValueError(
                 f"unknown reset option(s) {unknown}; valid: disturbance, disturbance_seed, plant, trajectory"
             )
-        ep = draw_episode(self.scenario, rng)  # drawn even when pinned: the seed's stream stays the same
+        # drawn even when pinned: the seed's stream stays the same
+        ep = draw_episode(self.scenario, rng, self.randomization)
         changes = {key: options[key] for key in ("trajectory", "disturbance", "plant") if options.get(key) is not None}
         if "plant" in changes:
-            changes["randomised"] = randomised_values(changes["plant"])
+            changes["randomised"] = randomised_values(changes["plant"], self.scenario, ep.noise_factor, ep.delay)
         if changes:
             ep = dataclasses.replace(ep, **changes)
         gust_rng = (
@@ -234,6 +279,7 @@ class TaskBatch:
             gust_rng,
             safety=self.safety,
             duration=self.scenario.duration,
+            delay=ep.delay,
         )
         rows = [i, i + self.num] if self.shadow else [i]
         for r in rows:
@@ -252,7 +298,7 @@ class TaskBatch:
         self.du[rows] = 0.0
         self.dth[rows] = 0.0
         self.dth_rate[rows] = 0.0
-        self._draw_noise(rng, i)
+        self._draw_noise(rng, i, ep.noise_factor)
         _observe(
             self.states[i : i + 1],
             self.plants[i : i + 1],
@@ -261,11 +307,11 @@ class TaskBatch:
             self.residual[i : i + 1],
             self.noise[i : i + 1],
             self.steps[i : i + 1],
-            self.scenario.position_noise,
-            self.scenario.velocity_noise,
+            1.0,
+            1.0,
             self.scenario.duration,
             self.privileged,
-            self.obs[i : i + 1],
+            self.full_obs[i : i + 1],
         )
 
     def _initial_aux(self, ep: Episode, gust: np.ndarray) -> np.ndarray:
@@ -284,19 +330,30 @@ class TaskBatch:
         aux[K.AUX["wind"]] = ep.disturbance.evaluate(np.array([0.0]), gust)[0]
         return aux
 
-    def _draw_noise(self, rng: np.random.Generator, i: int) -> None:
-        """Sensor noise of a whole episode, drawn at reset (one row per agent step)."""
+    def _draw_noise(self, rng: np.random.Generator, i: int, factor: float = 1.0) -> None:
+        """Sensor noise of a whole episode in metres and m/s, drawn at reset (one row per agent step)."""
         if self.scenario.position_noise > 0 or self.scenario.velocity_noise > 0:
             self.noise[i] = rng.standard_normal(self.noise[i].shape)
+            self.noise[i, :, :3] *= self.scenario.position_noise * factor
+            self.noise[i, :, 3:] *= self.scenario.velocity_noise * factor
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Advance every system by one agent period; returns reward, terminated, truncated.
 
-        Observations are in ``self.obs``, reward terms in ``self.terms`` (columns ``TERM_NAMES``).
+        Observations are in :attr:`obs`, reward terms in ``self.terms`` (columns ``TERM_NAMES``).
         """
         a = np.array(actions, dtype=np.float64).reshape(self.num, 3)
         ok = _task_step(
-            a, self.mem, self.gusts, self.noise, self.cfg, self.steps, self.clipped, self.obs, self.terms, self.reward
+            a,
+            self.mem,
+            self.gusts,
+            self.noise,
+            self.cfg,
+            self.steps,
+            self.clipped,
+            self.full_obs,
+            self.terms,
+            self.reward,
         )
         if not ok:
             raise ValueError(f"action must be finite (no NaN or inf), got {np.asarray(actions).tolist()!r}")
@@ -308,11 +365,25 @@ class TaskBatch:
         """:meth:`step` for a batch of one, returning plain Python values (the single env's hot path)."""
         a = np.array(action, dtype=np.float64).reshape(1, 3)
         if not _task_step(
-            a, self.mem, self.gusts, self.noise, self.cfg, self.steps, self.clipped, self.obs, self.terms, self.reward
+            a,
+            self.mem,
+            self.gusts,
+            self.noise,
+            self.cfg,
+            self.steps,
+            self.clipped,
+            self.full_obs,
+            self.terms,
+            self.reward,
         ):
             raise ValueError(f"action must be finite (no NaN or inf), got {np.asarray(action).tolist()!r}")
         terminated = bool(self.mem[0, _M_STATUS] != 0.0)
         return float(self.reward[0]), terminated, (not terminated) and int(self.steps[0]) >= self.max_steps
+
+    @property
+    def obs(self) -> np.ndarray:
+        """Current observations (num, obs_dim), float64: the selected columns of ``full_obs``."""
+        return self.full_obs if self._all_columns else self.full_obs[:, self.obs_columns]
 
     @property
     def status(self) -> np.ndarray:

@@ -24,6 +24,9 @@ class CPRDEnv(gym.Env):
     agent adds a **residual** to that PD; with a zero action the episode is exactly the PD-only
     closed loop of :func:`cprd_gym.simulate`. The task is to track a Cartesian reference better than
     the PD does, under wind, model error (calibration, uncoupled reference frame) and voltage limits.
+    ``CPRD-Elastic-v0`` replaces the paper's unstretchable ropes by elastic ones (EA = 1e5 N): the
+    motors get their own state, the carrier sways on the ropes and its segments may go slack, and the
+    motor-side PD cannot see any of it; only the camera/IMU estimate in the observation does.
 
     ## Action Space
     ``Box(-1, 1, (3,), float32)``. Out-of-range actions are clipped (counted in
@@ -67,6 +70,10 @@ class CPRDEnv(gym.Env):
     | 33 | episode phase t / duration | - | 1 |
     | 34-36 | wind force (only with ``privileged=True``) | N | 100 |
 
+    ``observe="errors"`` keeps only the error-like fields (0-11, 15-23, 27-32, and the wind when
+    privileged; 27 entries): a policy then cannot key on where the robot is or when, which is what
+    lets one agent transfer between scenarios with different layouts.
+
     ## Rewards
     The reward is the sum of named terms, each returned in ``info["reward_terms"]``:
 
@@ -88,7 +95,8 @@ class CPRDEnv(gym.Env):
     ## Starting State
     The carrier rests at the start of its reference; the encoders are homed there. Per episode the
     scenario draws the reference (random feasible point-to-point moves or the paper's line), the wind
-    realisation, the plant's parameters and its calibration error (see ``cprd_gym.scenarios``).
+    realisation, the plant's parameters and its calibration error (see ``cprd_gym.scenarios``). With
+    elastic ropes the motors start at the static stretch that holds the carrier there.
 
     ## Episode End
     Terminated when the carrier leaves the box, comes within 5 cm of the anchor plane, reaches a
@@ -100,12 +108,20 @@ class CPRDEnv(gym.Env):
     ``gymnasium.make("cprd_gym:CPRD-v0", scenario=..., agent_period=0.01, action_mode="cartesian",
     setpoint_bound=None, voltage_bound=5.0, residual_smoothing=0.03, cartesian_bound=1.0,
     cartesian_rate=0.3, reward="tracking",
-    reward_weights=None, privileged=False, feedforward=None, render_mode=None)``; see
+    reward_weights=None, privileged=False, feedforward=None, randomize=None, observe="full",
+    render_mode=None)``; see
     :class:`cprd_gym.core.TaskBatch` for their meaning (``feedforward=True`` turns the inner loop into
     PD + u^o).
 
+    ``randomize=True`` (or a mapping of :class:`cprd_gym.scenarios.Randomization` fields) draws, at
+    every reset and from ``np_random``, on top of the scenario's own spreads: carrier mass (+-20 %),
+    every motor constant (+-10 %, per motor), rope stiffness EA (log-uniform within x1.5, elastic
+    ropes), a factor 0.5-2 on the sensor noise, and an actuation delay of 0-20 substeps (0-2 ms) on
+    the residuals. The PD keeps its nominal model. The drawn values are in the reset info under
+    ``"randomised"`` (with the scenario's own draws: mass, motor constants, anchors, radii).
+
     ## Version History
-    * v0: initial release (rigid ropes, the paper's model).
+    * v0: initial release (rigid ropes, the paper's model; ``CPRD-Elastic-v0`` with elastic ropes).
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
@@ -124,6 +140,8 @@ class CPRDEnv(gym.Env):
         reward_weights: dict[str, float] | None = None,
         privileged: bool = False,
         feedforward: bool | None = None,
+        randomize: bool | dict | None = None,
+        observe: str = "full",
         render_mode: str | None = None,
     ) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -143,6 +161,8 @@ class CPRDEnv(gym.Env):
                 "reward_weights": reward_weights,
                 "privileged": privileged,
                 "feedforward": feedforward,
+                "randomize": randomize,
+                "observe": observe,
             },
         )
         self.agent_period = self.task.agent_period

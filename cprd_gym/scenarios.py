@@ -7,6 +7,7 @@ the disturbance of one episode. All randomness comes from that generator.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -82,6 +83,78 @@ class Scenario:
 
 
 @dataclass(frozen=True)
+class Randomization:
+    """Domain randomisation for sim-to-real, drawn from the env's ``np_random`` at every reset.
+
+    It acts on top of the scenario's own spreads and is unknown to the PD's model (the controller
+    keeps the nominal rig). The drawn values are returned in the reset info under ``"randomised"``.
+
+    :param mass: relative spread of the carrier mass, uniform in +-mass.
+    :param motor: relative spread of each motor constant (R_r, C_E, C_M, B_C, J_r), per motor, uniform.
+    :param rope_stiffness: spread of the rope stiffness EA, log-uniform in [EA / (1 + x), EA (1 + x)]
+        (matters for elastic ropes only).
+    :param sensor_noise: range of the factor on the scenario's camera and velocity noise, uniform.
+    :param delay: largest actuation delay of the agent's residuals [whole substeps of dt]; the delay
+        is uniform in 0..delay (20 substeps = 2 ms).
+    """
+
+    mass: float = 0.2
+    motor: float = 0.1
+    rope_stiffness: float = 0.5
+    sensor_noise: tuple[float, float] = (0.5, 2.0)
+    delay: int = 20
+
+    def __post_init__(self) -> None:
+        for name in ("mass", "motor"):
+            value = getattr(self, name)
+            if not 0.0 <= value < 1.0:
+                raise ValueError(f"Randomization.{name} must be in [0, 1), got {value!r}")
+        if not self.rope_stiffness >= 0.0:
+            raise ValueError(f"Randomization.rope_stiffness must be >= 0, got {self.rope_stiffness!r}")
+        lo, hi = self.sensor_noise
+        if not 0.0 <= lo <= hi:
+            raise ValueError(
+                f"Randomization.sensor_noise must be (lo, hi) with 0 <= lo <= hi, got {self.sensor_noise!r}"
+            )
+        if int(self.delay) != self.delay or self.delay < 0:
+            raise ValueError(f"Randomization.delay must be a whole number of substeps >= 0, got {self.delay!r}")
+
+    @classmethod
+    def from_arg(cls, value: bool | dict | Randomization | None) -> Randomization | None:
+        """The env argument ``randomize``: None/False (off), True (defaults), a mapping of fields."""
+        if value is None or value is False:
+            return None
+        if value is True:
+            return cls()
+        if isinstance(value, cls):
+            return value
+        if isinstance(value, dict):
+            valid = set(cls.__dataclass_fields__)
+            unknown = sorted(set(value) - valid)
+            if unknown:
+                raise ValueError(f"unknown randomize field(s) {unknown}; valid: {sorted(valid)}")
+            return cls(**{k: tuple(v) if k == "sensor_noise" else v for k, v in value.items()})
+        raise ValueError(
+            f"randomize must be None, a bool or a mapping of {sorted(cls.__dataclass_fields__)}, got {value!r}"
+        )
+
+    def draw(self, plant: CPRDParams, rng: np.random.Generator) -> tuple[CPRDParams, float, int]:
+        """(randomised plant, sensor-noise factor, delay in substeps)."""
+        changes: dict[str, object] = {}
+        if self.mass > 0:
+            changes["carrier_mass"] = plant.carrier_mass * (1.0 + rng.uniform(-self.mass, self.mass))
+        if self.motor > 0:
+            for name in ("rotor_resistance", "back_emf", "torque_constant", "viscous_friction", "rotor_inertia"):
+                changes[name] = _spread(rng, getattr(plant, name), self.motor)
+        if self.rope_stiffness > 0:
+            span = math.log1p(self.rope_stiffness)
+            changes["rope_stiffness"] = plant.rope_stiffness * math.exp(rng.uniform(-span, span))
+        noise = float(rng.uniform(*self.sensor_noise))
+        delay = int(rng.integers(0, self.delay + 1))
+        return plant.replace(**changes), noise, delay
+
+
+@dataclass(frozen=True)
 class Episode:
     """Everything one episode needs, drawn from a :class:`Scenario`."""
 
@@ -90,6 +163,8 @@ class Episode:
     trajectory: Trajectory
     disturbance: Disturbance
     randomised: dict[str, float | list[float]]
+    noise_factor: float = 1.0
+    delay: int = 0
 
 
 def _spread(rng: np.random.Generator, value, rel: float) -> tuple[float, float, float]:
@@ -147,17 +222,44 @@ def draw_disturbance(scenario: Scenario, rng: np.random.Generator) -> Disturbanc
     return Disturbance.gusts(mean=tuple(mean), intensity=scenario.gust_intensity, bandwidth=scenario.gust_bandwidth)
 
 
-def draw_episode(scenario: Scenario, rng: np.random.Generator) -> Episode:
+def _side_stream(rng: np.random.Generator) -> np.random.Generator:
+    """A generator spawned from ``rng``'s seed sequence (it does not advance ``rng``'s own stream);
+    ``rng`` itself when it has no seed sequence."""
+    try:
+        return rng.spawn(1)[0]
+    except (AttributeError, TypeError, ValueError):
+        return rng
+
+
+def draw_episode(scenario: Scenario, rng: np.random.Generator, randomization: Randomization | None = None) -> Episode:
+    """One episode of ``scenario``; with ``randomization`` its plant, sensor noise and actuation delay
+    are randomised further, from a side stream of ``rng``: the reference, wind and sensor noise of a
+    seed stay the same with and without randomisation (paired comparisons)."""
     plant = draw_plant(scenario, rng)
     controller = ControllerConfig(frame=scenario.frame, feedforward=scenario.feedforward, model=scenario.nominal)
     trajectory = draw_trajectory(scenario, rng)
     disturbance = draw_disturbance(scenario, rng)
-    return Episode(plant, controller, trajectory, disturbance, randomised_values(plant))
+    noise, delay = 1.0, 0
+    if randomization is not None:
+        plant, noise, delay = randomization.draw(plant, _side_stream(rng))
+    values = randomised_values(plant, scenario, noise, delay)
+    return Episode(plant, controller, trajectory, disturbance, values, noise, delay)
 
 
-def randomised_values(plant: CPRDParams) -> dict[str, float | list[float]]:
-    """The plant values a scenario may randomise, as plain numbers (returned in the reset info)."""
-    return {
+def randomised_values(
+    plant: CPRDParams, scenario: Scenario | None = None, noise_factor: float = 1.0, delay: int = 0
+) -> dict[str, float | list[float]]:
+    """The values a scenario or the randomisation may change, as plain numbers (in the reset info)."""
+    extra: dict[str, float | list[float]] = {}
+    if scenario is not None:
+        extra = {
+            "position_noise": scenario.position_noise * noise_factor,
+            "velocity_noise": scenario.velocity_noise * noise_factor,
+        }
+    return extra | {
+        "rope_model": plant.rope_model,
+        "rope_stiffness": plant.rope_stiffness,
+        "actuation_delay_substeps": delay,
         "carrier_mass": plant.carrier_mass,
         "winch_radius": list(plant.winch_radius),
         "anchor_offsets": np.asarray(plant.anchor_offsets).ravel().tolist(),
@@ -201,5 +303,18 @@ SCENARIOS: dict[str, Scenario] = {
         gust_bandwidth=2.0,
         position_noise=0.002,
         velocity_noise=0.01,
+    ),
+    # Real ropes: EA = 1e5 N stretches ~1-3 mm per 100 N over the rig's 2-8 m rope coordinates, so
+    # the motors' encoders no longer tell where the carrier is, and it sways on the ropes (lowest
+    # modes ~1-5 Hz with the motors in the loop). The camera/IMU estimate is the only carrier sensor.
+    "elastic": Scenario(
+        name="CPRD-Elastic-v0",
+        duration=8.0,
+        mass_spread=0.05,
+        motor_spread=0.03,
+        position_noise=0.002,
+        velocity_noise=0.01,
+        setpoint_bound=(0.25, 0.25, 0.25),
+        params=CPRDParams(rope_model="elastic", load_share=1.0),
     ),
 }
