@@ -5,7 +5,7 @@ Markdown summary (``DIR/analysis.md``): the condition number of J_d, the static 
 hold the carrier (and where some segment would have to push), the voltage needed to hold, and the
 voltage needed to move at the paper's peak speed against the paper's peak wind, compared with u_max.
 It also tabulates how Example 1's tracking error changes with carrier mass, u_max, load_share, the
-PD gains and the wind amplitude.
+PD gains and the wind amplitude, and how Example 1 changes with elastic ropes of stiffness EA.
 """
 
 from __future__ import annotations
@@ -127,6 +127,85 @@ def sensitivity_table(results: dict[str, list[dict]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+ELASTIC_STIFFNESS = (1e4, 3e4, 1e5, 3e5, 1e6, 1e7, 1e8)
+ELASTIC_WINDS = (0.0, 50.0, 100.0)
+
+
+def elastic_study(log_every: int = 10) -> list[dict]:
+    """Example 1 with elastic ropes (load_share = 1) across rope stiffness EA and wind amplitude,
+    next to the rigid model: tracking error, deviation from the rigid run, tensions, slack."""
+    from .kernel import STATUS_NAMES
+
+    rows = []
+    for wind in ELASTIC_WINDS:
+        rigid = run_example(1, wind_amplitude=wind, log_every=log_every, load_share=1.0)
+        m = metrics(rigid)
+        rows.append(
+            {
+                "wind": wind,
+                "EA": float("inf"),
+                **m,
+                "deviation_mm": 0.0,
+                "slack_pct": float(100 * np.mean(np.min(rigid["tensions"], axis=1) < 0)),
+                "end": "",
+            }
+        )
+        for ea in ELASTIC_STIFFNESS:
+            log = run_example(
+                1, wind_amplitude=wind, log_every=log_every, load_share=1.0, rope_model="elastic", rope_stiffness=ea
+            )
+            n = len(log["p"])
+            rows.append(
+                {
+                    "wind": wind,
+                    "EA": ea,
+                    **metrics(log),
+                    "deviation_mm": float(1e3 * np.max(np.linalg.norm(log["p"] - rigid["p"][:n], axis=1))),
+                    "slack_pct": float(100 * np.mean(np.min(log["tensions"], axis=1) <= 0)),
+                    "end": STATUS_NAMES.get(int(log["status"]), "") or "",
+                }
+            )
+    return rows
+
+
+def elastic_table(rows: list[dict]) -> str:
+    lines = [
+        "| wind amplitude (N) | ropes (EA, N) | Cartesian RMSE (mm) | max deviation from rigid (mm) "
+        "| min tension (N) | slack (% of time) | ended early |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        ropes = "rigid" if not np.isfinite(r["EA"]) else f"{r['EA']:.0e}"
+        lines.append(
+            f"| {r['wind']:g} | {ropes} | {r['cartesian_rmse_mm']:.3f} | {r['deviation_mm']:.3f} "
+            f"| {r['min_tension_N']:.1f} | {r['slack_pct']:.1f} | {r['end'] or '-'} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def plot_elastic(out: Path, rows: list[dict]) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    for wind in ELASTIC_WINDS:
+        sel = [r for r in rows if r["wind"] == wind and np.isfinite(r["EA"]) and not r["end"]]
+        ax.loglog([r["EA"] for r in sel], [r["deviation_mm"] for r in sel], "o-", label=f"wind {wind:g} N")
+    ax.set(
+        xlabel="rope stiffness EA [N]",
+        ylabel="max deviation from rigid [mm]",
+        title="Example 1, elastic ropes (load_share = 1): convergence to the rigid model",
+    )
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = out / "elastic.png"
+    _atomic_bytes(path, _png(fig))
+    plt.close(fig)
+    return path
+
+
 def _atomic_bytes(path: Path, data: bytes) -> None:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
     with os.fdopen(fd, "wb") as f:
@@ -214,15 +293,19 @@ def main(argv: list[str] | None = None) -> None:
     plot_maps(args.out, xs, ys, maps, params)
     sens = sensitivity()
     plot_sensitivity(args.out, sens)
+    elastic = elastic_study()
+    plot_elastic(args.out, elastic)
     text = (
         "## Workspace maps (fraction of each horizontal slice that meets the criterion)\n\n"
         + summary_table(maps, params)
         + "\n## Sensitivity of Example 1\n\n"
         + sensitivity_table(sens)
+        + "\n## Example 1 with elastic ropes\n\n"
+        + elastic_table(elastic)
     )
     _atomic_bytes(args.out / "analysis.md", text.encode())
     print(text)
-    print(f"wrote {args.out}/analysis.md, workspace_maps.png, sensitivity.png")
+    print(f"wrote {args.out}/analysis.md, workspace_maps.png, sensitivity.png, elastic.png")
 
 
 if __name__ == "__main__":

@@ -44,3 +44,17 @@ def test_quickstart_example_runs():
     )
     assert proc.returncode == 0, proc.stderr
     assert "RMSE" in proc.stdout and "(64, 34)" in proc.stdout
+
+
+def test_elastic_study_converges_and_finds_the_paper_wind_infeasible():
+    from cprd_gym.analysis import ELASTIC_STIFFNESS, elastic_study, elastic_table
+
+    rows = elastic_study(log_every=20)
+    calm = [r for r in rows if r["wind"] == 0 and np.isfinite(r["EA"])]
+    deviations = [r["deviation_mm"] for r in calm]
+    assert deviations == sorted(deviations, reverse=True) and deviations[-1] < 0.05
+    assert all(r["slack_pct"] == 0 for r in calm)
+    # the paper's full wind needs pushing segments: with ropes that cannot push, any stiffness loses the carrier
+    full = [r for r in rows if r["wind"] == 100 and np.isfinite(r["EA"])]
+    assert len(full) == len(ELASTIC_STIFFNESS) and all(r["end"] for r in full)
+    assert "| 100 | rigid |" in elastic_table(rows)
