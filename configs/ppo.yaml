@@ -16,7 +16,9 @@ default:
     net_arch: [256, 256]
     log_std_init: -3.0
   normalize: false
-  env_kwargs: {}
+  env_kwargs:             # the residual formulation that made learning work (see README, "What mattered")
+    action_mode: integral  # the action is the signed gain of a Cartesian integral loop: bounded damage
+    observe: errors        # no reference position / PD command / saturation / phase: transfers across tasks
   eval_freq: 40000
   eval_episodes: 4
   checkpoint_freq: 40000

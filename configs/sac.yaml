@@ -19,7 +19,9 @@ default:
   use_sde: false
   policy_kwargs:
     net_arch: [256, 256]
-  env_kwargs: {}
+  env_kwargs:             # the residual formulation that made learning work (see README, "What mattered")
+    action_mode: integral  # the action is the signed gain of a Cartesian integral loop: bounded damage
+    observe: errors        # no reference position / PD command / saturation / phase: transfers across tasks
   eval_freq: 10000
   eval_episodes: 4
   checkpoint_freq: 20000

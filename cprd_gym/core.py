@@ -39,8 +39,13 @@ from .kinematics import jacobian, motor_angles
 from .scenarios import SCENARIOS, Episode, Randomization, Scenario, draw_episode, randomised_values
 from .simulator import Safety, build_system
 
-ACTION_MODES = ("cartesian", "setpoint", "voltage")
-MODE_CODES = {"cartesian": K.MODE_CARTESIAN, "setpoint": K.MODE_SETPOINT, "voltage": K.MODE_VOLTAGE}
+ACTION_MODES = ("cartesian", "integral", "setpoint", "voltage")
+MODE_CODES = {
+    "cartesian": K.MODE_CARTESIAN,
+    "integral": K.MODE_INTEGRAL,
+    "setpoint": K.MODE_SETPOINT,
+    "voltage": K.MODE_VOLTAGE,
+}
 REWARD_MODES = ("tracking", "pd_relative")
 TERM_NAMES = ("tracking", "improvement", "effort", "rate", "saturation", "failure")
 
@@ -63,7 +68,9 @@ OBS_FIELDS = (
 PRIVILEGED_FIELD = ("wind", 3, "wind force on the carrier (privileged)", "N", E_WIND)
 OBS_DIM = sum(f[1] for f in OBS_FIELDS)
 # Observation sets: "errors" drops what says where the robot is and when (reference position, PD
-# command, phase), so that a policy must act on tracking errors and cannot key on the task's layout.
+# command, saturation, phase), so that a policy must act on tracking errors and cannot key on the
+# task's layout. (A policy trained where motors never saturate leaves its saturation weights
+# untrained; measured: an SAC agent trained on CPRD-v0 answered Paper1's saturation with offsets.)
 OBSERVATION_SETS = {
     "full": tuple(f[0] for f in OBS_FIELDS),
     "errors": (
@@ -74,7 +81,6 @@ OBSERVATION_SETS = {
         "ref_velocity",
         "preview_0.1s",
         "preview_0.3s",
-        "saturation",
         "residual",
     ),
 }
@@ -132,6 +138,12 @@ class TaskBatch:
     :param cartesian_bound: largest Cartesian offset per axis in ``cartesian`` mode [m].
     :param cartesian_rate: offset rate at action +-1 in ``cartesian`` mode [m/s]; the offset integrates
         the action, so it cannot chatter faster than this.
+    :param integral_gain: largest gain of the ``integral`` mode [1/s]: there the action a sets, per
+        axis, the gain k = integral_gain * a of an integral loop on the camera error, d(dp)/dt =
+        -k e_measured (a = 0: no correction, the PD alone; a < 0: positive feedback), with the same
+        offset bound and Jacobian map as ``cartesian``. The gain is signed, not clipped at 0, so that
+        the action always has a gradient (measured: with max(a, 0), SAC drifted into the flat a < 0
+        region and back to PD).
     :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
     :param weights: :class:`RewardWeights`.
     :param privileged: observe the wind force.
@@ -154,6 +166,7 @@ class TaskBatch:
         residual_smoothing: float = 0.03,
         cartesian_bound: float = 1.0,
         cartesian_rate: float = 0.3,
+        integral_gain: float = 10.0,
         reward: str = "tracking",
         weights: RewardWeights | None = None,
         privileged: bool = False,
@@ -184,7 +197,11 @@ class TaskBatch:
             raise ValueError(f"setpoint_bound must be > 0 rad, got {setpoint_bound!r}")
         if not (math.isfinite(voltage_bound) and voltage_bound > 0):
             raise ValueError(f"voltage_bound must be > 0 V, got {voltage_bound!r}")
-        for name, value in (("cartesian_bound", cartesian_bound), ("cartesian_rate", cartesian_rate)):
+        for name, value in (
+            ("cartesian_bound", cartesian_bound),
+            ("cartesian_rate", cartesian_rate),
+            ("integral_gain", integral_gain),
+        ):
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be > 0, got {value!r}")
         if not (math.isfinite(residual_smoothing) and residual_smoothing >= 0):
@@ -204,6 +221,7 @@ class TaskBatch:
             "setpoint": bound,
             "voltage": np.full(3, float(voltage_bound)),
             "cartesian": np.full(3, float(cartesian_bound)),
+            "integral": np.full(3, float(cartesian_bound)),
         }[action_mode]
         self.cartesian_rate = float(cartesian_rate)
         self.alpha = 1.0 if residual_smoothing == 0 else self.agent_period / (residual_smoothing + self.agent_period)
@@ -249,6 +267,7 @@ class TaskBatch:
         self.cfg[CFG["bound"]] = self.bound
         self.cfg[CFG["weights"]] = (w.tracking, w.error_scale, w.effort, w.rate, w.saturation, w.failure)
         self.cfg[CFG["cartesian_rate"]] = self.cartesian_rate
+        self.cfg[CFG["integral_gain"]] = float(integral_gain)
         self.episodes: list[Episode | None] = [None] * num
         self.clipped = np.zeros(num, dtype=np.int64)
 

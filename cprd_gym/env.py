@@ -31,11 +31,12 @@ class CPRDEnv(gym.Env):
     ## Action Space
     ``Box(-1, 1, (3,), float32)``. Out-of-range actions are clipped (counted in
     ``info["clipped_actions"]``); NaN or infinite actions raise ``ValueError``. The applied residual
-    is observed. Three documented modes:
+    is observed. Four documented modes:
 
     | mode | the action is | applied to the PD | bound |
     |---|---|---|---|
     | ``cartesian`` (default) | rate of an offset dp of p^o, a * 0.3 m/s | J_model(p^o) dp added to theta^o | 1 m |
+    | ``integral`` | signed gain of an integral loop on the camera error, d(dp)/dt = -10/s a e | as cartesian | 1 m |
     | ``setpoint`` | motor-angle residual / bound (30 ms filter) | added to theta^o | ``setpoint_bound`` |
     | ``voltage`` | voltage residual / bound (30 ms filter) | added to u before saturation | 5 V |
 
@@ -70,9 +71,10 @@ class CPRDEnv(gym.Env):
     | 33 | episode phase t / duration | - | 1 |
     | 34-36 | wind force (only with ``privileged=True``) | N | 100 |
 
-    ``observe="errors"`` keeps only the error-like fields (0-11, 15-23, 27-32, and the wind when
-    privileged; 27 entries): a policy then cannot key on where the robot is or when, which is what
-    lets one agent transfer between scenarios with different layouts.
+    ``observe="errors"`` keeps only the error-like fields and the reference's motion (0-11, 15-23,
+    30-32, and the wind when privileged; 24 entries): a policy then cannot key on where the robot is,
+    when, or on features its training task never exercised (saturation), which is what lets one agent
+    transfer between scenarios.
 
     ## Rewards
     The reward is the sum of named terms, each returned in ``info["reward_terms"]``:
@@ -107,7 +109,7 @@ class CPRDEnv(gym.Env):
     ## Arguments
     ``gymnasium.make("cprd_gym:CPRD-v0", scenario=..., agent_period=0.01, action_mode="cartesian",
     setpoint_bound=None, voltage_bound=5.0, residual_smoothing=0.03, cartesian_bound=1.0,
-    cartesian_rate=0.3, reward="tracking",
+    cartesian_rate=0.3, integral_gain=10.0, reward="tracking",
     reward_weights=None, privileged=False, feedforward=None, randomize=None, observe="full",
     render_mode=None)``; see
     :class:`cprd_gym.core.TaskBatch` for their meaning (``feedforward=True`` turns the inner loop into
@@ -136,6 +138,7 @@ class CPRDEnv(gym.Env):
         residual_smoothing: float = 0.03,
         cartesian_bound: float = 1.0,
         cartesian_rate: float = 0.3,
+        integral_gain: float = 10.0,
         reward: str = "tracking",
         reward_weights: dict[str, float] | None = None,
         privileged: bool = False,
@@ -157,6 +160,7 @@ class CPRDEnv(gym.Env):
                 "residual_smoothing": residual_smoothing,
                 "cartesian_bound": cartesian_bound,
                 "cartesian_rate": cartesian_rate,
+                "integral_gain": integral_gain,
                 "reward": reward,
                 "reward_weights": reward_weights,
                 "privileged": privileged,

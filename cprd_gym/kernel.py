@@ -878,7 +878,7 @@ M_DU, M_DTH, M_RATE, M_RES, M_PREV = (
     _M["prev_action"][0],
 )
 # Layout of the per-batch configuration vector.
-MODE_SETPOINT, MODE_VOLTAGE, MODE_CARTESIAN = 0, 1, 2
+MODE_SETPOINT, MODE_VOLTAGE, MODE_CARTESIAN, MODE_INTEGRAL = 0, 1, 2, 3
 CFG, CFG_WIDTH = _layout(
     ("mode", 1),
     ("alpha", 1),
@@ -893,6 +893,7 @@ CFG, CFG_WIDTH = _layout(
     ("bound", 3),
     ("weights", 6),
     ("cartesian_rate", 1),
+    ("integral_gain", 1),
 )
 
 
@@ -931,6 +932,11 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
             res = row[M_RES + k]
             if mode == MODE_CARTESIAN:
                 new = min(1.0, max(-1.0, res + a * cart_step / cfg[10 + k]))
+            elif mode == MODE_INTEGRAL:
+                # the action sets the (signed) gain of an integral loop on the camera error the agent
+                # just saw; a < 0 is positive feedback, which the agent must learn to avoid
+                gain = cfg[20] * a
+                new = min(1.0, max(-1.0, res - gain * obs[b, k] * E_POS * period / cfg[10 + k]))
             else:
                 new = res + alpha * (a - res)
             if mode == MODE_VOLTAGE:
@@ -939,7 +945,7 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
                 row[M_DTH + k] = res * cfg[10 + k]
                 row[M_RATE + k] = (new - res) * cfg[10 + k] / period
             row[M_RES + k] = new
-        if mode == MODE_CARTESIAN:
+        if mode == MODE_CARTESIAN or mode == MODE_INTEGRAL:
             # first-order map through the model's Jacobian at the reference: J_nom(p^o) dp. Unlike
             # IK(p^o + dp) - IK(p^o) it reaches every motor offset (Example 2 needs ones no nearby pose has).
             ctrl = row[M_Q0:M_Q1]

@@ -120,13 +120,13 @@ def test_errors_observation_set_drops_layout_fields():
     full = gym.make("CPRD-v0")
     errors = gym.make("CPRD-v0", observe="errors")
     assert full.observation_space.shape == (OBS_DIM,)
-    assert errors.observation_space.shape == (27,)
+    assert errors.observation_space.shape == (24,)
     obs_full, _ = full.reset(seed=2)
     obs_err, _ = errors.reset(seed=2)
     np.testing.assert_array_equal(obs_err[:12], obs_full[:12])
     np.testing.assert_array_equal(obs_err[12:21], obs_full[15:24])
-    np.testing.assert_array_equal(obs_err[21:27], obs_full[27:33])
-    assert gym.make("CPRD-v0", observe="errors", privileged=True).observation_space.shape == (30,)
+    np.testing.assert_array_equal(obs_err[21:24], obs_full[30:33])
+    assert gym.make("CPRD-v0", observe="errors", privileged=True).observation_space.shape == (27,)
     with pytest.raises(ValueError, match="observe must be one of"):
         gym.make("CPRD-v0", observe="everything")
 
@@ -168,3 +168,27 @@ def test_randomised_benchmark_rows_compare_with_randomised_pd(tmp_path):
     assert all(r["rmse_vs_pd"] == 1.0 for r in rows)
     assert rows[0]["rmse_mm"] != rows[1]["rmse_mm"]
     assert "slack_pct" in rows[0]
+
+
+def test_integral_mode_is_the_classical_outer_loop_with_a_learnable_gain():
+    """A constant action g / integral_gain in ``integral`` mode equals the fixed-gain baseline in
+    ``cartesian`` mode; a = 0 is the PD alone, a < 0 positive feedback."""
+    from agents.pd import CartesianIntegralPolicy
+
+    baseline = CartesianIntegralPolicy(gain=4.0)
+    env_c = gym.make("CPRD-v0")
+    env_i = gym.make("CPRD-v0", action_mode="integral")
+    env_p = gym.make("CPRD-v0", action_mode="integral")
+    obs_c, _ = env_c.reset(seed=4)
+    obs_i, _ = env_i.reset(seed=4)
+    env_p.reset(seed=4)
+    pd = gym.make("CPRD-v0")
+    pd.reset(seed=4)
+    for _ in range(300):
+        obs_c, *_, info_c = env_c.step(baseline.predict(obs_c)[0])
+        obs_i, *_, info_i = env_i.step(np.full(3, 0.4, dtype=np.float32))
+        *_, info_p = env_p.step(np.zeros(3, dtype=np.float32))
+        *_, info_pd = pd.step(np.zeros(3, dtype=np.float32))
+    np.testing.assert_allclose(info_i["p"], info_c["p"], atol=1e-9)
+    np.testing.assert_array_equal(info_p["p"], info_pd["p"])
+    assert np.linalg.norm(info_i["p"] - info_i["p_ref"]) < 0.5 * np.linalg.norm(info_pd["p"] - info_pd["p_ref"])
