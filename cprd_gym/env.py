@@ -36,7 +36,7 @@ class CPRDEnv(gym.Env):
     | mode | the action is | applied to the PD | bound |
     |---|---|---|---|
     | ``cartesian`` (default) | rate of an offset dp of p^o, a * 0.3 m/s | J_model(p^o) dp added to theta^o | 1 m |
-    | ``integral`` | signed gain of an integral loop on the camera error, d(dp)/dt = -10/s a e | as cartesian | 1 m |
+    | ``integral`` | gain of an integral loop on the camera error, d(dp)/dt = -10/s max(a, 0) e | as cartesian | 1 m |
     | ``setpoint`` | motor-angle residual / bound (30 ms filter) | added to theta^o | ``setpoint_bound`` |
     | ``voltage`` | voltage residual / bound (30 ms filter) | added to u before saturation | 5 V |
 

@@ -933,9 +933,9 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
             if mode == MODE_CARTESIAN:
                 new = min(1.0, max(-1.0, res + a * cart_step / cfg[10 + k]))
             elif mode == MODE_INTEGRAL:
-                # the action sets the (signed) gain of an integral loop on the camera error the agent
-                # just saw; a < 0 is positive feedback, which the agent must learn to avoid
-                gain = cfg[20] * a
+                # the action sets the gain of an integral loop on the camera error the agent just saw;
+                # never negative (positive feedback), so no action can destabilise the outer loop
+                gain = cfg[20] * max(a, 0.0)
                 new = min(1.0, max(-1.0, res - gain * obs[b, k] * E_POS * period / cfg[10 + k]))
             else:
                 new = res + alpha * (a - res)

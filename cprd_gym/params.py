@@ -68,8 +68,8 @@ class CPRDParams:
     :param rope_stiffness: axial stiffness EA of each rope [N]. Assumption: 1e5 N, a 2-3 mm synthetic
         fibre (Dyneema-class) rope; a rope of length l then has spring rate EA / l.
     :param rope_damping: Kelvin-Voigt time constant tau of the rope material [s]: damping force
-        (EA / l) tau * d(stretch)/dt. Assumption: 2e-3 s, about 2-5 % of critical damping on the
-        carrier's rope modes (fibre ropes).
+        (EA / l) tau * d(stretch)/dt. Assumption: 2e-3 s, i.e. 3-10 % of critical damping on the
+        carrier's rope modes (5.5-16 Hz at the box centre; zeta = omega tau / 2).
     """
 
     d: float = 3.2

@@ -39,8 +39,8 @@ class CPRDSB3VecEnv(VecEnv):
             raise ValueError(f"unknown env id {env_id!r}")
         spec = gym.registry[env_id]
         self.task = task_from_env_kwargs(n_envs, {**spec.kwargs, **kwargs})
-        if spec.max_episode_steps is not None:
-            self.task.max_steps = spec.max_episode_steps
+        if spec.max_episode_steps is not None:  # registered for 10 ms steps: never past the scenario's end
+            self.task.max_steps = min(self.task.max_steps, spec.max_episode_steps)
         self.env_id = env_id
         obs_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.task.obs_dim,), np.float32)
         super().__init__(n_envs, obs_space, spaces.Box(-1.0, 1.0, (3,), np.float32))

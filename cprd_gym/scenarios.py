@@ -304,9 +304,10 @@ SCENARIOS: dict[str, Scenario] = {
         position_noise=0.002,
         velocity_noise=0.01,
     ),
-    # Real ropes: EA = 1e5 N stretches ~1-3 mm per 100 N over the rig's 2-8 m rope coordinates, so
-    # the motors' encoders no longer tell where the carrier is, and it sways on the ropes (lowest
-    # modes ~1-5 Hz with the motors in the loop). The camera/IMU estimate is the only carrier sensor.
+    # Real ropes: EA = 1e5 N stretches a 2-8 m rope coordinate by 2-8 mm per 100 N, so the motors'
+    # encoders no longer tell where the carrier is, and it sways on the ropes (with the motors held,
+    # its rope modes are 5.5, 9.6 and 16 Hz at the box centre, 3-10 % damped). Segments go slack where
+    # the rigid model needed them to push. The camera/IMU estimate is the only carrier sensor.
     "elastic": Scenario(
         name="CPRD-Elastic-v0",
         duration=8.0,

@@ -22,7 +22,7 @@ class CPRDVectorEnv(VectorEnv):
     returning its first observation with reward 0). Sub-env i is seeded with ``seed + i``.
 
     :param num_envs: number of systems.
-    :param max_episode_steps: truncation limit (defaults to the scenario's duration).
+    :param max_episode_steps: truncation limit (at most, and by default, the scenario's duration).
     :param kwargs: the arguments of :class:`~cprd_gym.env.CPRDEnv`.
     """
 
@@ -30,8 +30,8 @@ class CPRDVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int = 8, max_episode_steps: int | None = None, **kwargs: Any) -> None:
         self.task = task_from_env_kwargs(num_envs, kwargs)
-        if max_episode_steps is not None:
-            self.task.max_steps = int(max_episode_steps)
+        if max_episode_steps is not None:  # never past the scenario's end (the reference and noise stop there)
+            self.task.max_steps = min(self.task.max_steps, int(max_episode_steps))
         self.num_envs = num_envs
         self.agent_period = self.task.agent_period
         self.single_action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)

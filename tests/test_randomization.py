@@ -172,7 +172,7 @@ def test_randomised_benchmark_rows_compare_with_randomised_pd(tmp_path):
 
 def test_integral_mode_is_the_classical_outer_loop_with_a_learnable_gain():
     """A constant action g / integral_gain in ``integral`` mode equals the fixed-gain baseline in
-    ``cartesian`` mode; a = 0 is the PD alone, a < 0 positive feedback."""
+    ``cartesian`` mode; a <= 0 is the PD alone (the gain is never negative)."""
     from agents.pd import CartesianIntegralPolicy
 
     baseline = CartesianIntegralPolicy(gain=4.0)
@@ -187,8 +187,26 @@ def test_integral_mode_is_the_classical_outer_loop_with_a_learnable_gain():
     for _ in range(300):
         obs_c, *_, info_c = env_c.step(baseline.predict(obs_c)[0])
         obs_i, *_, info_i = env_i.step(np.full(3, 0.4, dtype=np.float32))
-        *_, info_p = env_p.step(np.zeros(3, dtype=np.float32))
+        *_, info_p = env_p.step(np.full(3, -0.7, dtype=np.float32))
         *_, info_pd = pd.step(np.zeros(3, dtype=np.float32))
     np.testing.assert_allclose(info_i["p"], info_c["p"], atol=1e-9)
     np.testing.assert_array_equal(info_p["p"], info_pd["p"])
     assert np.linalg.norm(info_i["p"] - info_i["p_ref"]) < 0.5 * np.linalg.norm(info_pd["p"] - info_pd["p_ref"])
+
+
+@pytest.mark.parametrize("period, steps", [(0.01, 800), (0.05, 160)])
+def test_episode_length_follows_the_agent_period_in_every_adapter(period, steps):
+    from cprd_gym.sb3 import CPRDSB3VecEnv
+
+    assert CPRDSB3VecEnv("CPRD-v0", 1, agent_period=period).task.max_steps == steps
+    vec = gym.make_vec("CPRD-v0", num_envs=2, vectorization_mode="vector_entry_point", agent_period=period)
+    assert vec.unwrapped.task.max_steps == steps
+    env = gym.make("CPRD-v0", agent_period=period)
+    env.reset(seed=0)
+    n = 0
+    while True:
+        n += 1
+        *_, terminated, truncated, _ = env.step(np.zeros(3, dtype=np.float32))
+        if terminated or truncated:
+            break
+    assert n == steps
