@@ -16,9 +16,10 @@ default:
     net_arch: [256, 256]
     log_std_init: -3.0
   normalize: false
-  env_kwargs:             # the residual formulation that made learning work (see README, "What mattered")
-    action_mode: integral  # the action is the signed gain of a Cartesian integral loop: bounded damage
+  env_kwargs:             # the task formulation that made learning work (README, "What mattered")
+    action_mode: integral  # the action is the gain (>= 0) of a Cartesian integral loop: bounded damage
     observe: errors        # no reference position / PD command / saturation / phase: transfers across tasks
+    agent_period: 0.05     # 20 Hz decisions: 5x more episodes per step budget, shorter credit assignment
   eval_freq: 40000
   eval_episodes: 4
   checkpoint_freq: 40000
