@@ -1,6 +1,6 @@
 # PPO residual agent (same run keys as sac.yaml). On-policy: many cheap env steps, 16 systems.
 default:
-  n_timesteps: 400000
+  n_timesteps: 1000000    # ~7 min on one core: PPO is cheap per step (the physics is), SAC is not
   n_envs: 16
   policy: MlpPolicy
   zero_init_policy: true
@@ -14,7 +14,7 @@ default:
   ent_coef: 0.0
   policy_kwargs:
     net_arch: [256, 256]
-    log_std_init: -3.0
+    log_std_init: -1.5     # std 0.22 (+-2 /s of gain): at -3 it stayed near PD (measured)
   normalize: false
   env_kwargs:             # the task formulation that made learning work (README, "What mattered")
     action_mode: integral  # the action is the gain (>= 0) of a Cartesian integral loop: bounded damage
