@@ -1,6 +1,6 @@
 """Learned vs PD control on a fixed evaluation suite.
 
-``python -m agents.benchmark [--model PATH ...] [--episodes N] [--out DIR]`` evaluates PD, PD +
+``python -m agents.benchmark [--model [LABEL=]PATH ...] [--episodes N] [--out DIR]`` evaluates PD, PD +
 feedforward and every given model on each registered scenario with fixed evaluation seeds (disjoint
 from training seeds). Every controller sees the same episodes: the seed fixes the reference, the
 plant, the calibration error, the wind realisation and the sensor noise before any action is taken.
@@ -305,7 +305,9 @@ def default_controllers() -> list[Controller]:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description="Benchmark learned residual agents against the paper's PD.")
-    parser.add_argument("--model", action="append", default=[], help="saved SB3 model (.zip); repeatable")
+    parser.add_argument(
+        "--model", action="append", default=[], help="saved SB3 model (.zip), optionally LABEL=PATH; repeatable"
+    )
     parser.add_argument("--episodes", type=int, default=10, help="evaluation episodes per scenario")
     parser.add_argument("--scenario", action="append", default=None, help=f"subset of {list(SCENARIO_IDS)}")
     parser.add_argument("--out", type=Path, default=Path("out/benchmark"), help="output folder")
@@ -318,7 +320,10 @@ def main(argv: list[str] | None = None) -> None:
         parser.error("--episodes must be >= 1")
     controllers = default_controllers()
     try:
-        controllers += [load_model(m) for m in args.model]
+        for spec in args.model:
+            label, sep, path = spec.partition("=")
+            ctrl = load_model(path if sep else spec)
+            controllers.append(dataclasses.replace(ctrl, name=label) if sep else ctrl)
         _, rows = run_benchmark(
             controllers,
             args.episodes,
