@@ -356,14 +356,10 @@ class TaskBatch:
             self.noise[i, :, :3] *= self.scenario.position_noise * factor
             self.noise[i, :, 3:] *= self.scenario.velocity_noise * factor
 
-    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Advance every system by one agent period; returns reward, terminated, truncated.
-
-        Observations are in :attr:`obs`, reward terms in ``self.terms`` (columns ``TERM_NAMES``).
-        """
-        a = np.array(actions, dtype=np.float64).reshape(self.num, 3)
-        ok = _task_step(
-            a,
+    def _task_step(self, actions: np.ndarray) -> bool:
+        """One compiled call for every system; False (nothing changed) when an action is not finite."""
+        return _task_step(
+            actions,
             self.mem,
             self.gusts,
             self.noise,
@@ -374,7 +370,14 @@ class TaskBatch:
             self.terms,
             self.reward,
         )
-        if not ok:
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Advance every system by one agent period; returns reward, terminated, truncated.
+
+        Observations are in :attr:`obs`, reward terms in ``self.terms`` (columns ``TERM_NAMES``).
+        """
+        a = np.array(actions, dtype=np.float64).reshape(self.num, 3)
+        if not self._task_step(a):
             raise ValueError(f"action must be finite (no NaN or inf), got {np.asarray(actions).tolist()!r}")
         terminated = self.states[: self.num, _S_STATUS] != 0.0
         truncated = (self.steps >= self.max_steps) & ~terminated
@@ -383,18 +386,7 @@ class TaskBatch:
     def step_one(self, action) -> tuple[float, bool, bool]:
         """:meth:`step` for a batch of one, returning plain Python values (the single env's hot path)."""
         a = np.array(action, dtype=np.float64).reshape(1, 3)
-        if not _task_step(
-            a,
-            self.mem,
-            self.gusts,
-            self.noise,
-            self.cfg,
-            self.steps,
-            self.clipped,
-            self.full_obs,
-            self.terms,
-            self.reward,
-        ):
+        if not self._task_step(a):
             raise ValueError(f"action must be finite (no NaN or inf), got {np.asarray(action).tolist()!r}")
         terminated = bool(self.mem[0, _M_STATUS] != 0.0)
         return float(self.reward[0]), terminated, (not terminated) and int(self.steps[0]) >= self.max_steps

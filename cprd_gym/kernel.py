@@ -656,29 +656,22 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
         if not coupled:
             for k in range(3):
                 state[6 + k] += thdr[k] * dt
-        if elastic:
-            h = dt / n_inner
-            for r in range(n_inner):
-                if r > 0:
-                    _elastic_step(
-                        p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd_e
-                    )
-                v0 += acc[0] * h
-                v1 += acc[1] * h
-                v2 += acc[2] * h
-                p0 += v0 * h
-                p1 += v1 * h
-                p2 += v2 * h
+        h = dt / n_inner  # the rigid model and default elastic ropes take one step of dt
+        for r in range(n_inner):
+            if r > 0:  # elastic ropes only: re-evaluate the rope forces at the inner state
+                _elastic_step(
+                    p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd_e
+                )
+            v0 += acc[0] * h
+            v1 += acc[1] * h
+            v2 += acc[2] * h
+            p0 += v0 * h
+            p1 += v1 * h
+            p2 += v2 * h
+            if elastic:
                 for k in range(3):
                     state[_S_THD + k] += thdd_e[k] * h
                     state[_S_TH + k] += state[_S_THD + k] * h
-        else:
-            v0 += acc[0] * dt
-            v1 += acc[1] * dt
-            v2 += acc[2] * dt
-            p0 += v0 * dt
-            p1 += v1 * dt
-            p2 += v2 * dt
         step += 1.0
         done += 1
         det_j = (

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cprd_gym import CPRDParams, Disturbance, Move, Trajectory, build_system, paper_line, simulate
+from cprd_gym import CPRDParams, Disturbance, Move, Trajectory, build_system, paper_line, run, simulate
 from cprd_gym import dynamics as dyn
 from cprd_gym import kernel as K
 from cprd_gym import kinematics as kin
@@ -30,25 +30,8 @@ def _open_loop(params: CPRDParams, p, duration: float, no_friction: bool = False
     return system
 
 
-def _run(system, n_sub: int, log_every: int = 1) -> np.ndarray:
-    log = np.full(((n_sub + log_every - 1) // log_every, K.NLOG), np.nan)
-    z = np.zeros(3)
-    K.advance(
-        system.state,
-        system.plant,
-        system.ctrl,
-        system.traj,
-        system.spec,
-        system.gust,
-        z,
-        z,
-        z,
-        n_sub,
-        system.aux,
-        log,
-        log_every,
-    )
-    return log
+def _run(system, n_sub: int, log_every: int = 1) -> dict[str, np.ndarray]:
+    return run(system, n_sub * system.params.dt, log_every)
 
 
 def test_rope_model_is_validated():
@@ -86,13 +69,13 @@ def test_kernel_matches_numpy_reference():
         system.state[K.STATE["pd"]] = v
         system.state[K.STATE["theta"]] = theta
         system.state[K.STATE["theta_dot"]] = theta_dot
-        row = _run(system, 1)[0]
+        log = _run(system, 1)
         p_ddot, theta_ddot, T = dyn.elastic_accelerations(p, v, theta, theta_dot, np.zeros(3), np.zeros(3), ELASTIC)
         np.testing.assert_allclose((system.state[K.STATE["pd"]] - v) / ELASTIC.dt, p_ddot, rtol=1e-7, atol=1e-7)
         np.testing.assert_allclose(
             (system.state[K.STATE["theta_dot"]] - theta_dot) / ELASTIC.dt, theta_ddot, rtol=1e-7, atol=1e-7
         )
-        np.testing.assert_allclose(row[K.LOG["tensions"]], T, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(log["tensions"][0], T, rtol=1e-9, atol=1e-9)
 
 
 def test_stiff_ropes_converge_to_the_rigid_model():
@@ -137,7 +120,7 @@ def test_released_carrier_oscillates_at_the_linearised_frequency():
         system = _open_loop(params, p0, 4.0, no_friction=True)
         system.state[K.STATE["p"]] = p0 + 1e-4 * modes[:, mode]
         log = _run(system, 30000)
-        x = (log[:, K.LOG["p"]] - p0) @ modes[:, mode]
+        x = (log["p"] - p0) @ modes[:, mode]
         up = np.flatnonzero((x[:-1] < 0) & (x[1:] >= 0))
         measured = (len(up) - 1) / ((up[-1] - up[0]) * params.dt)
         assert measured == pytest.approx(predicted, rel=0.01), (mode, measured, predicted)
@@ -152,28 +135,24 @@ def test_energy_is_conserved_without_damping_and_friction():
     system.state[K.STATE["p"]] = p0 + np.array([5e-4, -3e-4, 2e-4])
     system.state[K.STATE["pd"]] = np.array([0.01, 0.005, -0.005])
     log = _run(system, 20000, log_every=10)
-    th = log[:, K.LOG["theta"]] - system.ctrl[K.CTRL["offset"]]
+    th = log["theta"] - system.ctrl[K.CTRL["offset"]]  # true motor angles (encoders are homed)
     energy = np.array(
         [
             dyn.elastic_energy(p, v, t, td, params)
-            for p, v, t, td in zip(
-                log[:, K.LOG["p"]], log[:, K.LOG["p_dot"]], th, log[:, K.LOG["theta_dot"]], strict=True
-            )
+            for p, v, t, td in zip(log["p"], log["p_dot"], th, log["theta_dot"], strict=True)
         ]
     )
-    assert np.all(log[:, K.LOG["tensions"]] > 0)  # taut throughout: a conservative system
+    assert np.all(log["tensions"] > 0)  # taut throughout: a conservative system
     swing = np.ptp(energy)
-    kinetic = 0.5 * params.carrier_mass * np.max(np.sum(log[:, K.LOG["p_dot"]] ** 2, axis=1))
+    kinetic = 0.5 * params.carrier_mass * np.max(np.sum(log["p_dot"] ** 2, axis=1))
     assert swing < 2e-3 * kinetic  # semi-implicit Euler: bounded O(dt) energy error, no drift
     # with damping on, the same motion loses energy
     damped = _open_loop(ELASTIC.replace(viscous_friction=0.0), p0, 2.0, no_friction=True)
     damped.state[K.STATE["p"]] = p0 + np.array([5e-4, -3e-4, 2e-4])
     damped.state[K.STATE["pd"]] = np.array([0.01, 0.005, -0.005])
     dlog = _run(damped, 20000, log_every=10)
-    dth = dlog[:, K.LOG["theta"]] - damped.ctrl[K.CTRL["offset"]]
-    e_end = dyn.elastic_energy(
-        dlog[-1, K.LOG["p"]], dlog[-1, K.LOG["p_dot"]], dth[-1], dlog[-1, K.LOG["theta_dot"]], ELASTIC
-    )
+    dth = dlog["theta"][-1] - damped.ctrl[K.CTRL["offset"]]
+    e_end = dyn.elastic_energy(dlog["p"][-1], dlog["p_dot"][-1], dth, dlog["theta_dot"][-1], ELASTIC)
     assert energy[0] - e_end > 5 * swing
 
 
@@ -182,11 +161,11 @@ def test_slack_ropes_carry_no_tension():
     system = _open_loop(ELASTIC, CENTRE_HIGH, 1.0)
     system.state[K.STATE["pd"]] = np.array([0.0, 0.0, 1.5])
     log = _run(system, 1500)
-    tensions = log[:, K.LOG["tensions"]]
+    tensions = log["tensions"]
     assert np.all(tensions >= 0.0)
     free = np.all(tensions == 0.0, axis=1)
     assert free.sum() > 500
-    acc = np.diff(log[:, K.LOG["p_dot"]], axis=0) / ELASTIC.dt
+    acc = np.diff(log["p_dot"], axis=0) / ELASTIC.dt
     np.testing.assert_allclose(acc[free[:-1]], np.tile([0.0, 0.0, -ELASTIC.g], (free[:-1].sum(), 1)), atol=1e-6)
     assert system.aux[K.AUX["slack_frac"]] > 0.3
     assert system.aux[K.AUX["min_tension"]] == 0.0
