@@ -139,11 +139,12 @@ class TaskBatch:
     :param cartesian_rate: offset rate at action +-1 in ``cartesian`` mode [m/s]; the offset integrates
         the action, so it cannot chatter faster than this.
     :param integral_gain: largest gain of the ``integral`` mode [1/s]: there the action a sets, per
-        axis, the gain k = integral_gain * max(a, 0) of an integral loop on the camera error,
-        d(dp)/dt = -k e_measured (a <= 0: no correction, the PD alone), with the same offset bound and
-        Jacobian map as ``cartesian``. The gain is never negative, so no action, however far outside
-        the training distribution, turns the outer loop into positive feedback (measured: with a
-        signed gain, PPO trained on CPRD-v0 answered Paper1 with negative gains, 73x PD's error).
+        axis, the gain k = integral_gain * max(a, 0) of an integral loop on the camera error as the
+        agent observed it (clipped at +-10 cm), d(dp)/dt = -k e_measured (a <= 0: the PD alone), with
+        the same offset bound and Jacobian map as ``cartesian``. The gain is never negative, so no
+        action, however far outside the training distribution, turns the outer loop into positive
+        feedback (measured: with a signed gain, PPO trained on CPRD-v0 answered Paper1 with negative
+        gains, 73x PD's error).
     :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
     :param weights: :class:`RewardWeights`.
     :param privileged: observe the wind force.

@@ -162,7 +162,7 @@ class Episode:
     controller: ControllerConfig
     trajectory: Trajectory
     disturbance: Disturbance
-    randomised: dict[str, float | list[float]]
+    randomised: dict[str, float | int | str | list[float]]
     noise_factor: float = 1.0
     delay: int = 0
 
@@ -248,9 +248,9 @@ def draw_episode(scenario: Scenario, rng: np.random.Generator, randomization: Ra
 
 def randomised_values(
     plant: CPRDParams, scenario: Scenario | None = None, noise_factor: float = 1.0, delay: int = 0
-) -> dict[str, float | list[float]]:
+) -> dict[str, float | int | str | list[float]]:
     """The values a scenario or the randomisation may change, as plain numbers (in the reset info)."""
-    extra: dict[str, float | list[float]] = {}
+    extra: dict[str, float | int | str | list[float]] = {}
     if scenario is not None:
         extra = {
             "position_noise": scenario.position_noise * noise_factor,
