@@ -105,7 +105,7 @@ def run_episode(env_id: str, controller: Controller, seed: int, keep_trace: bool
     obs, _ = env.reset(seed=seed)
     sq, motor, energy, ret, max_err = [], [], 0.0, 0.0, 0.0
     sat = np.zeros(3)
-    slack = 0
+    slack = 0.0
     trace_t, trace_e = [], []
     terminated = truncated = False
     steps = 0
@@ -115,7 +115,7 @@ def run_episode(env_id: str, controller: Controller, seed: int, keep_trace: bool
         motor.append(info["motor_error"] ** 2)
         max_err = max(max_err, info["max_error"])
         sat += info["saturation_fraction"]
-        slack += bool(info["slack"])
+        slack += info["slack_fraction"]  # of the substeps: comparable across agent periods
         energy += info["energy"]
         ret += reward
         steps += 1

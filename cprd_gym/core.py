@@ -423,6 +423,7 @@ class TaskBatch:
             "motor_error": np.sqrt(ax[:, K.A_MMSE]),
             "energy": ax[:, K.A_EN],
             "slack": ax[:, K.A_SLACK] > 0,
+            "slack_fraction": ax[:, K.A_SLACK],
             "min_tension": ax[:, K.A_MINT],
             "clipped_actions": self.clipped.copy(),
         }
@@ -449,6 +450,7 @@ class TaskBatch:
             "motor_error": math.sqrt(vals[K.A_MMSE]),
             "energy": vals[K.A_EN],
             "slack": vals[K.A_SLACK] > 0,
+            "slack_fraction": vals[K.A_SLACK],
             "min_tension": vals[K.A_MINT],
             "clipped_actions": int(self.clipped[i]),
             "termination_reason": K.STATUS_NAMES.get(int(st[_S_STATUS]), ""),

@@ -103,8 +103,10 @@ class CPRDEnv(gym.Env):
     ## Episode End
     Terminated when the carrier leaves the box, comes within 5 cm of the anchor plane, reaches a
     singular pose (|det J_d| < 1e-3), or its state stops being finite;
-    ``info["termination_reason"]`` names it. Truncated at the scenario's duration (the registered
-    time limit). No observation contains NaN.
+    ``info["termination_reason"]`` names it. Slack is flagged, not an episode end: ``info["slack"]``
+    (some segment slack, or needing to push with rigid ropes, during the period),
+    ``info["slack_fraction"]`` (fraction of the period's substeps) and ``info["min_tension"]`` [N].
+    Truncated at the scenario's duration (the registered time limit). No observation contains NaN.
 
     ## Arguments
     ``gymnasium.make("cprd_gym:CPRD-v0", scenario=..., agent_period=0.01, action_mode="cartesian",
