@@ -151,7 +151,7 @@ class TaskBatch:
     :param safety: failure thresholds.
     :param feedforward: override the scenario's PD feedforward (PD + u^o baseline).
     :param observe: observation set, ``"full"`` (every field of ``OBS_FIELDS``) or ``"errors"``
-        (without the reference position, the PD command and the phase; see ``OBSERVATION_SETS``).
+        (without the reference position, the PD command, saturation and the phase; ``OBSERVATION_SETS``).
     :param randomize: domain randomisation at every reset (:class:`~cprd_gym.scenarios.Randomization`):
         None or False (off), True (the documented defaults) or a mapping of its fields.
     """
