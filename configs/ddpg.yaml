@@ -15,7 +15,10 @@ default:
   action_noise: {type: normal, sigma: 0.03}
   policy_kwargs:
     net_arch: [256, 256]
-  env_kwargs: {}
+  env_kwargs:             # as sac/td3/ppo (README, "What mattered"); not benchmarked separately
+    action_mode: integral
+    observe: errors
+    agent_period: 0.05
   eval_freq: 10000
   eval_episodes: 4
   checkpoint_freq: 20000

@@ -1,7 +1,7 @@
 # SAC residual agent. Keys: SB3 SAC arguments plus run keys (n_timesteps, n_envs, env_kwargs,
 # normalize, eval_freq, eval_episodes, checkpoint_freq). Entries keyed by env id update `default`.
 default:
-  n_timesteps: 80000       # ~16 min of training on 2 cores at ~85 env steps/s, within the 20 min budget
+  n_timesteps: 80000       # 11.5 min measured (116 env steps/s, --threads 1 beside a TD3 run): 20 min budget
   n_envs: 4
   policy: MlpPolicy
   zero_init_policy: true   # start exactly at PD (zero deterministic residual)

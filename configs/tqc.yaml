@@ -1,6 +1,6 @@
 # TQC (sb3-contrib) residual agent: the SAC settings.
 default:
-  n_timesteps: 80000       # ~16 min of training on 2 cores at ~85 env steps/s, within the 20 min budget
+  n_timesteps: 80000       # as SAC; TQC's 5 critics per net make each step slower (not timed)
   n_envs: 4
   policy: MlpPolicy
   zero_init_policy: true   # start exactly at PD (zero deterministic residual)
@@ -14,11 +14,14 @@ default:
   gamma: 0.98
   train_freq: 1          # one gradient phase per batched step of n_envs env steps ...
   gradient_steps: 2      # ... with 2 gradient steps: 0.5 updates per env step (CPU budget)
-  ent_coef: auto
+  ent_coef: auto_0.001
   use_sde: false
   policy_kwargs:
     net_arch: [256, 256]
-  env_kwargs: {}
+  env_kwargs:             # as sac/td3/ppo (README, "What mattered"); not benchmarked separately
+    action_mode: integral
+    observe: errors
+    agent_period: 0.05
   eval_freq: 10000
   eval_episodes: 4
   checkpoint_freq: 20000
