@@ -61,10 +61,10 @@ class CPRDParams:
     :param rope_model: ``"rigid"`` (the paper: rope coordinates follow the geometry exactly) or
         ``"elastic"``: each motor has its own state (theta, theta_dot) and each rope is a spring-damper
         between the unstretched length it has paid out, R_k theta_k, and the geometric length
-        (C L(p))_k, carrying tension f_k = EA (x_k - R_k theta_k) / (R_k theta_k) + damping, and zero
-        when slack (ropes cannot push). The carrier is a point mass pulled by the segment tensions;
-        every motor carries its rope's full tension (the elastic model has no ``load_share``: its rigid
-        limit is ``load_share = 1``).
+        x_k = (C L(p))_k, with generalized force f_k = EA (x_k - R_k theta_k) / (R_k theta_k) + damping.
+        The segments carry T = C^T f; a segment that would push goes slack and carries nothing. The
+        carrier is a point mass pulled by the segment tensions; every motor carries its rope's full
+        force (the elastic model has no ``load_share``: its rigid limit is ``load_share = 1``).
     :param rope_stiffness: axial stiffness EA of each rope [N]. Assumption: 1e5 N, a 2-3 mm synthetic
         fibre (Dyneema-class) rope; a rope of length l then has spring rate EA / l.
     :param rope_damping: Kelvin-Voigt time constant tau of the rope material [s]: damping force
