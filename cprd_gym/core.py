@@ -230,7 +230,8 @@ class TaskBatch:
         self.privileged = privileged
         self.safety = safety or Safety(margin=0.0, z_min=0.05)
         self.obs_columns = observation_columns(observe, privileged)
-        self._all_columns = len(self.obs_columns) == OBS_DIM + (PRIVILEGED_FIELD[1] if privileged else 0)
+        full_dim = OBS_DIM + (PRIVILEGED_FIELD[1] if privileged else 0)
+        self._all_columns = len(self.obs_columns) == full_dim
         self.obs_dim = len(self.obs_columns)
         self.observe = observe
         self.max_steps = int(math.ceil(scenario.duration / self.agent_period - 1e-9))
@@ -247,7 +248,7 @@ class TaskBatch:
         self.prev_action = view["prev_action"][:num]
         self.gusts = np.zeros((rows, n_gust, 3))
         self.steps = np.zeros(num, dtype=np.int64)
-        self.full_obs = np.zeros((num, OBS_DIM + (PRIVILEGED_FIELD[1] if privileged else 0)), dtype=np.float64)
+        self.full_obs = np.zeros((num, full_dim), dtype=np.float64)
         self.noise = np.zeros((num, self.max_steps + 1, 6))
         self.terms = np.zeros((num, len(TERM_NAMES)))
         self.reward = np.zeros(num)

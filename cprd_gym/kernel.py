@@ -310,6 +310,16 @@ def _solve3(M, b, x):
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+def _rope_force(x, k, v0, v1, v2, state, plant, J, ea, tau):
+    """(generalized force, strain) of elastic rope coordinate k spanning the geometric length x."""
+    r = plant[_P_R + k]
+    xd = r * (J[k, 0] * v0 + J[k, 1] * v1 + J[k, 2] * v2)
+    ell = r * state[_S_TH + k]
+    stretch = x - ell
+    return ea / ell * (stretch + tau * (xd - r * state[_S_THD + k])), stretch / ell
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
 def _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, L, U, J, jd, ten, fm, acc, thdd):
     """Elastic ropes: segment tensions, carrier and motor accelerations at the current state.
 
@@ -327,27 +337,9 @@ def _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, L, U, J, jd, te
     _geometry(p0, p1, p2, v0, v1, v2, plant, _P_A, _P_R, L, U, J, jd)
     ea = plant[_P_EA]
     tau = plant[_P_TAU]
-    f0 = f1 = f2 = 0.0
-    e0 = e1 = e2 = 0.0
-    for k in range(3):
-        r = plant[_P_R + k]
-        if k == 0:
-            x = L[1] + L[2]
-        elif k == 1:
-            x = L[2] + L[3]
-        else:
-            x = L[0] + L[1] + L[2] + L[3]
-        xd = r * (J[k, 0] * v0 + J[k, 1] * v1 + J[k, 2] * v2)
-        ell = r * state[_S_TH + k]
-        stretch = x - ell
-        fk = ea / ell * (stretch + tau * (xd - r * state[_S_THD + k]))
-        eps = stretch / ell
-        if k == 0:
-            f0, e0 = fk, eps
-        elif k == 1:
-            f1, e1 = fk, eps
-        else:
-            f2, e2 = fk, eps
+    f0, e0 = _rope_force(L[1] + L[2], 0, v0, v1, v2, state, plant, J, ea, tau)
+    f1, e1 = _rope_force(L[2] + L[3], 1, v0, v1, v2, state, plant, J, ea, tau)
+    f2, e2 = _rope_force(L[0] + L[1] + L[2] + L[3], 2, v0, v1, v2, state, plant, J, ea, tau)
     ten[0] = f2
     ten[1] = f0 + f2
     ten[2] = f0 + f1 + f2
@@ -575,6 +567,8 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
             )
             for k in range(3):
                 md[k] = -plant[_P_R + k] * rope_fm[k]
+            for j in range(4):
+                ten[j] = rope_t[j]
         else:
             # Coupled dynamics, solved exactly: (mc I + J^T diag(Jr/share) J) p_ddot = J^T drive + mc g + W
             for k in range(3):
@@ -596,15 +590,11 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
                 thdd = Jp[k, 0] * acc[0] + Jp[k, 1] * acc[1] + Jp[k, 2] * acc[2] + jdp[k]
                 md[k] = (u[k] - plant[_P_GV + k] * thdd - plant[_P_LV + k] * thd[k]) * inv_sv[k]
                 b[k] = -md[k] * rope[k]  # generalized rope force f_k
-            n_slack = 0
-        if elastic:
-            for j in range(4):
-                ten[j] = rope_t[j]
-        else:
             ten[0] = b[2]
             ten[1] = b[0] + b[2]
             ten[2] = b[0] + b[1] + b[2]
             ten[3] = b[1] + b[2]
+            n_slack = 0
         tmin = min(min(ten[0], ten[1]), min(ten[2], ten[3]))
         if tmin < min_t:
             min_t = tmin
