@@ -184,7 +184,8 @@ def main(argv: list[str] | None = None) -> int:
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from agents.algos import ALGOS, OFF_POLICY, make_model
-    from cprd_gym.sb3 import CPRDSB3VecEnv
+    from cprd_gym.mixture import MIXTURES
+    from cprd_gym.vector import make_sb3_vec_env
 
     torch.set_num_threads(args.threads or max(1, min(2, os.cpu_count() or 1)))
     set_random_seed(args.seed)
@@ -192,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
     run_dir = args.log_dir / f"{env_id}__{args.algo}__{args.seed}__{stamp}"
     run_dir.mkdir(parents=True, exist_ok=False)
     env_kwargs = dict(config.get("env_kwargs") or {})
-    base_env = CPRDSB3VecEnv(env_id, config["n_envs"], seed=args.seed, **env_kwargs)
+    base_env = make_sb3_vec_env(env_id, config["n_envs"], seed=args.seed, **env_kwargs)
     if base_env.task.action_mode == "setpoint":
         # Pin the action scale, so that evaluation on other scenarios keeps this agent's units.
         env_kwargs.setdefault("setpoint_bound", base_env.task.bound.tolist())
@@ -202,7 +203,10 @@ def main(argv: list[str] | None = None) -> int:
     write_text_atomic(run_dir / "command.txt", shlex.join([sys.executable, *sys.argv]) + "\n")
     print(f"run folder: {run_dir}")
     env = VecMonitor(base_env)
-    eval_env = VecMonitor(CPRDSB3VecEnv(env_id, 1, seed=500_000 + args.seed, fixed_episodes=True, **env_kwargs))
+    n_eval_envs = len(MIXTURES.get(env_id, (env_id,)))  # a mixture evaluates every member
+    eval_env = VecMonitor(
+        make_sb3_vec_env(env_id, n_eval_envs, seed=500_000 + args.seed, fixed_episodes=True, **env_kwargs)
+    )
     if config.get("normalize"):
         stats = args.resume.parent / "vecnormalize.pkl" if args.resume is not None else None
         if stats is not None and stats.is_file():  # continue with the checkpoint's statistics
@@ -248,13 +252,13 @@ def main(argv: list[str] | None = None) -> int:
     )
     print(f"trained {model.num_timesteps} steps in {elapsed:.0f} s; model in {run_dir / 'final_model.zip'}")
     if not args.no_benchmark:
-        from agents.benchmark import default_controllers, load_model, markdown, run_benchmark
+        from agents.benchmark import default_controllers, load_model, run_benchmark
 
         best = run_dir / "best" / "best_model.zip"
         chosen = best if best.is_file() else run_dir / "final_model.zip"
         controllers = [*default_controllers(), load_model(chosen)]
-        _, rows = run_benchmark(controllers, args.benchmark_episodes, out=run_dir / "benchmark")
-        print(markdown(rows))
+        run_benchmark(controllers, args.benchmark_episodes, out=run_dir / "benchmark")
+        print((run_dir / "benchmark" / "benchmark.md").read_text())
         print(f"benchmark written to {run_dir / 'benchmark'}")
     return 0
 

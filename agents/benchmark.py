@@ -1,12 +1,16 @@
-"""Learned vs PD control on a fixed evaluation suite.
+"""Learned vs classical control on a fixed evaluation suite.
 
-``python -m agents.benchmark [--model [LABEL=]PATH ...] [--episodes N] [--out DIR]`` evaluates PD, PD +
-feedforward and every given model on each registered scenario with fixed evaluation seeds (disjoint
-from training seeds). Every controller sees the same episodes: the seed fixes the reference, the
-plant, the calibration error, the wind realisation and the sensor noise before any action is taken.
-Every controller is evaluated twice: as the scenario defines it, and with the env's domain
-randomisation (``randomize=True``: mass, motor constants, rope stiffness, sensor noise, actuation
-delay; rows marked ``[rand]`` and compared with ``PD [rand]``); ``--no-randomization`` skips the second.
+``python -m agents.benchmark [--model [LABEL=]PATH_OR_GLOB ...] [--episodes N] [--out DIR]`` evaluates
+the classical ladder (PD, PD+FF, PD+I, PD+FF+I with the integral gains of
+``configs/classical_gains.yaml``: one tuning for all scenarios, and one per scenario) and every
+given model on each benchmark scenario with fixed evaluation seeds (1_000_000 + i, disjoint from
+training seeds and from the gain sweep's). Every controller sees the same episodes: the seed fixes
+the reference, the plant, the calibration error, the wind realisation and the sensor noise before
+any action is taken. Several models under one label (``--model "SAC=runs/*__sac__*/best/best_model.zip"``)
+are the training seeds of that label: each is scored on its own, and the report gives the median and
+IQM over them (:mod:`agents.report`). Every controller is evaluated twice: as the scenario defines
+it, and with the env's domain randomisation (``randomize=True``; rows marked ``[rand]``, compared
+with ``PD [rand]``); ``--no-randomization`` skips the second.
 """
 
 from __future__ import annotations
@@ -14,11 +18,14 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import glob
 import io
 import json
 import math
 import os
+import sys
 import tempfile
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -29,12 +36,11 @@ import yaml
 
 import cprd_gym
 
-from .pd import CartesianIntegralPolicy, PDFeedforwardPolicy, PDPolicy
+from . import report
+from .report import RANDOMIZED_SUFFIX
 
 EVAL_SEED0 = 1_000_000
 SCENARIO_IDS = tuple(cprd_gym.ENV_IDS)
-RANDOMIZED_SUFFIX = " [rand]"
-METRICS = ("rmse_mm", "max_mm", "motor_rms_mrad", "saturation_pct", "slack_pct", "energy_J", "return", "failed")
 
 
 @dataclass
@@ -47,6 +53,10 @@ class Controller:
     obs_mean: np.ndarray | None = None
     obs_var: np.ndarray | None = None
     clip_obs: float = 10.0
+    label: str | None = None  # the group (e.g. an algorithm over training seeds); default: name
+    kind: str = "classical"  # or "learned"
+    scenarios: tuple[str, ...] | None = None  # evaluated on these only (a per-scenario tuning); None: all
+    source: str = ""  # model path
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         if self.obs_mean is not None:
@@ -88,7 +98,13 @@ def load_model(path: str | Path) -> Controller:
             continue
     if model is None:
         raise ValueError(f"--model {path}: not loadable by any of {candidates}")
-    ctrl = Controller(f"{algo.upper()} ({path.parent.name}/{path.stem})", model, dict(config.get("env_kwargs", {})))
+    ctrl = Controller(
+        f"{algo.upper()} ({path.parent.name}/{path.stem})",
+        model,
+        dict(config.get("env_kwargs", {})),
+        kind="learned",
+        source=str(path),
+    )
     for stats in (path.parent / "vecnormalize.pkl", run_dir / "vecnormalize.pkl" if run_dir else None):
         if stats is not None and stats.is_file():
             import pickle
@@ -126,6 +142,7 @@ def run_episode(env_id: str, controller: Controller, seed: int, keep_trace: bool
     out = {
         "scenario": env_id,
         "controller": controller.name,
+        "label": controller.label or controller.name,
         "seed": seed,
         "rmse_mm": 1e3 * math.sqrt(float(np.mean(sq))),
         "max_mm": 1e3 * max_err,
@@ -143,114 +160,13 @@ def run_episode(env_id: str, controller: Controller, seed: int, keep_trace: bool
     return out
 
 
-def mean_ci(values: list[float]) -> tuple[float, float]:
-    """Mean and half-width of a 95 % confidence interval (Student t)."""
-    x = np.asarray(values, dtype=np.float64)
-    if len(x) < 2:
-        return float(x.mean()), float("nan")
-    t95 = {2: 12.71, 3: 4.30, 4: 3.18, 5: 2.78, 6: 2.57, 7: 2.45, 8: 2.36, 9: 2.31, 10: 2.26}.get(
-        len(x), 1.96 if len(x) > 30 else 2.1
-    )
-    return float(x.mean()), float(t95 * x.std(ddof=1) / math.sqrt(len(x)))
-
-
-def summarise(episodes: list[dict]) -> list[dict]:
-    rows = []
-    keys = sorted(
-        {(e["scenario"], e["controller"]) for e in episodes},
-        key=lambda k: (SCENARIO_IDS.index(k[0]) if k[0] in SCENARIO_IDS else 99, k[1]),
-    )
-    pd_rmse = {}
-    for scen, name in keys:
-        eps = [e for e in episodes if e["scenario"] == scen and e["controller"] == name]
-        row = {"scenario": scen, "controller": name, "episodes": len(eps)}
-        for m in METRICS:
-            vals = [np.mean(e[m]) if m == "saturation_pct" else float(e[m]) for e in eps]
-            row[m], row[m + "_ci"] = mean_ci(vals)
-        row["saturation_pct_per_motor"] = np.mean([e["saturation_pct"] for e in eps], axis=0).tolist()
-        if name in ("PD", "PD" + RANDOMIZED_SUFFIX):
-            pd_rmse[scen, name.endswith(RANDOMIZED_SUFFIX)] = row["rmse_mm"]
-        rows.append(row)
-    for row in rows:
-        base = pd_rmse.get((row["scenario"], row["controller"].endswith(RANDOMIZED_SUFFIX)))
-        row["rmse_vs_pd"] = row["rmse_mm"] / base if base else float("nan")
-    return rows
-
-
-def markdown(rows: list[dict]) -> str:
-    out = [
-        "| scenario | controller | RMSE (mm) | max error (mm) | motor RMS error (mrad) | saturated 1/2/3 (%) "
-        "| slack (%) | energy (J) | return | failures | RMSE / PD |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for r in rows:
-        sat = " / ".join(f"{s:.1f}" for s in r["saturation_pct_per_motor"])
-        out.append(
-            f"| {r['scenario']} | {r['controller']} | {r['rmse_mm']:.2f} ± {r['rmse_mm_ci']:.2f} "
-            f"| {r['max_mm']:.2f} ± {r['max_mm_ci']:.2f} | {r['motor_rms_mrad']:.2f} | {sat} "
-            f"| {r['slack_pct']:.1f} | {r['energy_J']:.0f} | {r['return']:.1f} ± {r['return_ci']:.1f} "
-            f"| {r['failed'] * r['episodes']:.0f}/{r['episodes']} "
-            f"| {r['rmse_vs_pd']:.3f} |"
-        )
-    return "\n".join(out) + "\n"
-
-
-def plots(out: Path, episodes: list[dict], rows: list[dict]) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    written = []
-    scenarios = [s for s in SCENARIO_IDS if any(e["scenario"] == s for e in episodes)]
-    controllers = list(dict.fromkeys(r["controller"] for r in rows))
-    fig, ax = plt.subplots(figsize=(max(6, 2.2 * len(scenarios)), 3.8))
-    width = 0.8 / max(len(controllers), 1)
-    for j, name in enumerate(controllers):
-        vals = [
-            next((r["rmse_mm"] for r in rows if r["scenario"] == s and r["controller"] == name), np.nan)
-            for s in scenarios
-        ]
-        errs = [
-            next((r["rmse_mm_ci"] for r in rows if r["scenario"] == s and r["controller"] == name), np.nan)
-            for s in scenarios
-        ]
-        ax.bar(np.arange(len(scenarios)) + j * width, vals, width, yerr=errs, label=name, capsize=2)
-    ax.set_xticks(np.arange(len(scenarios)) + 0.4 - width / 2, scenarios, fontsize=8)
-    ax.set(
-        ylabel="Cartesian RMSE [mm] (log)", yscale="log", title="Tracking error per controller and scenario (95 % CI)"
-    )
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110)
-    atomic_write(out / "rmse_bars.png", buf.getvalue())
-    written.append(out / "rmse_bars.png")
-    plt.close(fig)
-    for s in scenarios:
-        fig, ax = plt.subplots(figsize=(7, 3.2))
-        for name in controllers:
-            ep = next((e for e in episodes if e["scenario"] == s and e["controller"] == name and "trace" in e), None)
-            if ep:
-                ax.plot(ep["trace"]["t"], ep["trace"]["error_mm"], label=name, lw=1)
-        ax.set(
-            title=f"{s}: tracking error, first evaluation episode", xlabel="t [s]", ylabel="error [mm]", yscale="log"
-        )
-        ax.legend(fontsize=7)
-        fig.tight_layout()
-        buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=110)
-        name = out / f"error_{s}.png"
-        atomic_write(name, buf.getvalue())
-        written.append(name)
-        plt.close(fig)
-    return written
-
-
 def randomized(ctrl: Controller) -> Controller:
     """The same controller evaluated with the env's domain randomisation (``randomize=True``)."""
     return dataclasses.replace(
-        ctrl, name=ctrl.name + RANDOMIZED_SUFFIX, env_kwargs={**ctrl.env_kwargs, "randomize": True}
+        ctrl,
+        name=ctrl.name + RANDOMIZED_SUFFIX,
+        label=(ctrl.label or ctrl.name) + RANDOMIZED_SUFFIX,
+        env_kwargs={**ctrl.env_kwargs, "randomize": True},
     )
 
 
@@ -262,11 +178,13 @@ def run_benchmark(
     seed0: int = EVAL_SEED0,
     make_plots: bool = True,
     with_randomization: bool = True,
+    header: str = "",
 ) -> tuple[list[dict], list[dict]]:
-    """Evaluate every controller on every scenario; optionally write table, JSON, CSV and plots.
+    """Evaluate every controller on every scenario; optionally write the report, JSON, CSV and plots.
 
-    With ``with_randomization`` every controller is evaluated a second time with the env's domain
-    randomisation (rows suffixed ``[rand]``, compared with ``PD [rand]``), on the same seeds.
+    :return: (episode records, summary rows); a row has ``rmse_vs_pd`` and, when the ladder's bars
+        were evaluated, ``rmse_vs_best_one`` / ``rmse_vs_best_oracle`` (ratios to the best classical
+        controller with one tuning for all scenarios / tuned per scenario).
     """
     unknown = [s for s in scenarios if s not in gym.registry]
     if unknown:
@@ -276,37 +194,130 @@ def run_benchmark(
     records = []
     for scen in scenarios:
         for ctrl in controllers:
+            if ctrl.scenarios is not None and scen not in ctrl.scenarios:
+                continue
             for i in range(episodes):
                 records.append(run_episode(scen, ctrl, seed0 + i, keep_trace=i == 0))
-    rows = summarise(records)
+    rows = report.summarise(records, SCENARIO_IDS)
+    kinds = {c.name: c.kind for c in controllers}
+    for row in rows:
+        row["kind"] = kinds.get(row["controller"], "classical")
+    gains = _gains_or_none()
+    if gains is not None:
+        add_bar_ratios(rows, gains)
     if out is not None:
-        out = Path(out)
-        table = markdown(rows)
-        atomic_write(out / "benchmark.md", table)
-        slim = [{k: v for k, v in e.items() if k != "trace"} for e in records]
-        atomic_write(out / "episodes.json", json.dumps({"summary": rows, "episodes": slim}, indent=1))
-        buf = io.StringIO()
-        writer = csv.DictWriter(buf, fieldnames=list(slim[0]))
-        writer.writeheader()
-        writer.writerows(slim)
-        atomic_write(out / "episodes.csv", buf.getvalue())
-        if make_plots:
-            plots(out, records, rows)
+        write_outputs(Path(out), records, rows, gains, make_plots, header)
     return records, rows
 
 
-def default_controllers() -> list[Controller]:
-    return [
-        Controller("PD", PDPolicy(), dict(PDPolicy.env_kwargs)),
-        Controller("PD+FF", PDFeedforwardPolicy(), dict(PDFeedforwardPolicy.env_kwargs)),
-        Controller("PD+I(xyz)", CartesianIntegralPolicy(), dict(CartesianIntegralPolicy.env_kwargs)),
+def _gains_or_none() -> dict[str, Any] | None:
+    from .classical import load_gains
+
+    try:
+        return load_gains()
+    except ValueError:
+        return None
+
+
+def add_bar_ratios(rows: list[dict], gains: dict[str, Any]) -> None:
+    """``rmse_vs_best_one`` and ``rmse_vs_best_oracle`` on every row whose scenario has both bars."""
+    for randomized_pass in (False, True):
+        pass_rows = [r for r in rows if report.is_randomized(r["controller"]) == randomized_pass]
+        bars = report.classical_bars(pass_rows, gains, randomized_pass)
+        for row in pass_rows:
+            bar = bars.get(row["scenario"])
+            row["rmse_vs_best_one"] = row["rmse_vs_pd"] / bar.one_tuning_score if bar else float("nan")
+            row["rmse_vs_best_oracle"] = row["rmse_vs_pd"] / bar.oracle_score if bar else float("nan")
+
+
+def write_outputs(
+    out: Path, records: list[dict], rows: list[dict], gains: dict[str, Any] | None, make_plots: bool, header: str
+) -> None:
+    """benchmark.md, episodes.json / .csv, seeds.csv (one row per model and scenario) and plots."""
+    if gains is not None:
+        text, groups = report.report_markdown(rows, records, gains, header)
+    else:
+        text, groups = header + "\n" + report.controller_table(rows, records), []
+    atomic_write(out / "benchmark.md", text)
+    slim = [{k: v for k, v in e.items() if k != "trace"} for e in records]
+    atomic_write(out / "episodes.json", json.dumps({"summary": rows, "groups": groups, "episodes": slim}, indent=1))
+    atomic_write(out / "episodes.csv", csv_text(slim))
+    seed_rows = [
+        {
+            "label": r["label"],
+            "model": r["controller"],
+            "scenario": r["scenario"],
+            "score_rmse_vs_pd": r["rmse_vs_pd"],
+            "rmse_mm": r["rmse_mm"],
+            "rmse_vs_best_one": r.get("rmse_vs_best_one", math.nan),
+            "rmse_vs_best_oracle": r.get("rmse_vs_best_oracle", math.nan),
+            "failures": round(r["failed"] * r["episodes"]),
+            "episodes": r["episodes"],
+        }
+        for r in rows
     ]
+    atomic_write(out / "seeds.csv", csv_text(seed_rows))
+    if make_plots:
+        report.plots(out, records, rows, groups, atomic_write)
+
+
+def csv_text(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()
+
+
+def default_controllers(scenarios: tuple[str, ...] = SCENARIO_IDS) -> list[Controller]:
+    """The classical ladder: PD, PD+FF, PD+I and PD+FF+I with the one-tuning gains (every scenario),
+    and the integral loops with each scenario's own gains (that scenario only)."""
+    from .classical import INTEGRAL_KINDS, classical_controller, load_gains
+
+    gains = load_gains()
+    ladder = [classical_controller(kind, gains=gains) for kind in ("PD", "PD+FF", *INTEGRAL_KINDS)]
+    names = {c.name for c in ladder}
+    for scen in scenarios:
+        for kind in INTEGRAL_KINDS:
+            tuned = classical_controller(kind, scen, gains)
+            if tuned.name not in names:
+                ladder.append(dataclasses.replace(tuned, scenarios=(scen,)))
+    merged: dict[str, Controller] = {}
+    for ctrl in ladder:  # one controller per label; per-scenario tunings that coincide are evaluated once
+        if ctrl.name in merged and merged[ctrl.name].scenarios is not None:
+            merged[ctrl.name] = dataclasses.replace(
+                merged[ctrl.name], scenarios=merged[ctrl.name].scenarios + ctrl.scenarios
+            )
+        else:
+            merged.setdefault(ctrl.name, ctrl)
+    return list(merged.values())
+
+
+def expand_models(spec: str) -> list[Controller]:
+    """``[LABEL=]PATH_OR_GLOB`` -> one controller per matching model, all under LABEL (the seeds)."""
+    label, sep, pattern = spec.partition("=")
+    if not sep:
+        label, pattern = "", spec
+    paths = sorted(glob.glob(pattern)) if glob.has_magic(pattern) else [pattern]
+    if not paths:
+        raise ValueError(f"--model {spec}: no model matches {pattern!r}")
+    out = []
+    for path in paths:
+        ctrl = load_model(path)
+        if label:
+            name = label if len(paths) == 1 else f"{label} #{len(out)}"
+            ctrl = dataclasses.replace(ctrl, name=name, label=label)
+        out.append(ctrl)
+    return out
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description="Benchmark learned residual agents against the paper's PD.")
+    parser = argparse.ArgumentParser(description="Benchmark learned residual agents against classical control.")
     parser.add_argument(
-        "--model", action="append", default=[], help="saved SB3 model (.zip), optionally LABEL=PATH; repeatable"
+        "--model",
+        action="append",
+        default=[],
+        help="saved SB3 model (.zip), optionally LABEL=PATH; PATH may be a glob (the seeds of LABEL); repeatable",
     )
     parser.add_argument("--episodes", type=int, default=10, help="evaluation episodes per scenario")
     parser.add_argument("--scenario", action="append", default=None, help=f"subset of {list(SCENARIO_IDS)}")
@@ -318,24 +329,41 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
-    controllers = default_controllers()
+    if args.out.exists() and not args.out.is_dir():
+        parser.error(f"--out {args.out}: exists and is not a folder")
+    scenarios = tuple(args.scenario or SCENARIO_IDS)
     try:
+        controllers = default_controllers(scenarios)
         for spec in args.model:
-            label, sep, path = spec.partition("=")
-            ctrl = load_model(path if sep else spec)
-            controllers.append(dataclasses.replace(ctrl, name=label) if sep else ctrl)
+            controllers.extend(expand_models(spec))
+        header = (
+            "# Benchmark: learned vs classical control\n\n"
+            f"Command: `python -m agents.benchmark {' '.join(argv if argv is not None else sys.argv[1:])}`; "
+            f"{time.strftime('%Y-%m-%d %H:%M %Z')}; {os.cpu_count()} CPU cores, torch threads "
+            f"{_torch_threads()}; evaluation seeds {EVAL_SEED0} .. {EVAL_SEED0 + args.episodes - 1}.\n"
+        )
         _, rows = run_benchmark(
             controllers,
             args.episodes,
-            tuple(args.scenario or SCENARIO_IDS),
+            scenarios,
             args.out,
             make_plots=not args.no_plots,
             with_randomization=not args.no_randomization,
+            header=header,
         )
     except ValueError as exc:
         parser.error(str(exc))
-    print(markdown(rows))
-    print(f"wrote {args.out}/benchmark.md, episodes.json, episodes.csv" + ("" if args.no_plots else " and plots"))
+    print((args.out / "benchmark.md").read_text())
+    print(
+        f"wrote {args.out}/benchmark.md, episodes.json, episodes.csv, seeds.csv"
+        + ("" if args.no_plots else " and plots")
+    )
+
+
+def _torch_threads() -> int:
+    import torch
+
+    return torch.get_num_threads()
 
 
 if __name__ == "__main__":

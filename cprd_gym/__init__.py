@@ -32,6 +32,17 @@ def _register() -> None:
             max_episode_steps=steps,
             kwargs={"scenario": key},
         )
+    from .mixture import MIXTURES
+
+    for env_id, members in MIXTURES.items():
+        if env_id not in gym.registry:
+            steps = max(gym.registry[m].max_episode_steps for m in members)
+            gym.register(
+                id=env_id,
+                entry_point="cprd_gym.mixture:CPRDMixtureEnv",
+                max_episode_steps=steps,
+                kwargs={"members": members},
+            )
 
 
 _register()

@@ -18,6 +18,7 @@ from . import kernel as K
 from .disturbances import GUST_DT
 from .dynamics import ideal_voltage_along
 from .kernel import (
+    OBS_CLIP,
     _S_STATUS,
     _S_STEP,
     CFG,
@@ -67,6 +68,15 @@ OBS_FIELDS = (
 )
 PRIVILEGED_FIELD = ("wind", 3, "wind force on the carrier (privileged)", "N", E_WIND)
 OBS_DIM = sum(f[1] for f in OBS_FIELDS)
+# Context fields, filtered from the camera error over the last CONTEXT_TAU seconds by the task layer
+# (a rig computes them from the same camera samples): they tell a steady bias, which integral action
+# removes, from noise, lag and sway, which it amplifies.
+CONTEXT_TAU = 0.5
+CONTEXT_FIELDS = (
+    ("error_trend", 3, "camera position error, low-passed (time constant 0.5 s)", "m", E_POS),
+    ("error_roughness", 3, "RMS change of the camera error per agent step, low-passed (0.5 s)", "m", E_POS),
+)
+CONTEXT_NAMES = tuple(f[0] for f in CONTEXT_FIELDS)
 # Observation sets: "errors" drops what says where the robot is and when (reference position, PD
 # command, saturation, phase), so that a policy must act on tracking errors and cannot key on the
 # task's layout. (A policy trained where motors never saturate leaves its saturation weights
@@ -82,6 +92,32 @@ OBSERVATION_SETS = {
         "preview_0.1s",
         "preview_0.3s",
         "residual",
+    ),
+    # "errors" plus the saturation of the last period: what a policy trained where motors saturate
+    # (a mixture with CPRD-Saturating-v0) needs to see when integral action hurts.
+    "errors_sat": (
+        "pos_error",
+        "vel_error",
+        "motor_error",
+        "motor_rate_error",
+        "ref_velocity",
+        "preview_0.1s",
+        "preview_0.3s",
+        "saturation",
+        "residual",
+    ),
+    # "errors_sat" plus the context fields (bias vs noise, lag and sway)
+    "errors_context": (
+        "pos_error",
+        "vel_error",
+        "motor_error",
+        "motor_rate_error",
+        "ref_velocity",
+        "preview_0.1s",
+        "preview_0.3s",
+        "saturation",
+        "residual",
+        *CONTEXT_NAMES,
     ),
 }
 
@@ -232,7 +268,12 @@ class TaskBatch:
         self.obs_columns = observation_columns(observe, privileged)
         full_dim = OBS_DIM + (PRIVILEGED_FIELD[1] if privileged else 0)
         self._all_columns = len(self.obs_columns) == full_dim
-        self.obs_dim = len(self.obs_columns)
+        self.with_context = any(name in OBSERVATION_SETS[observe] for name in CONTEXT_NAMES)
+        self.obs_dim = len(self.obs_columns) + (6 if self.with_context else 0)
+        self.context_alpha = agent_period / (CONTEXT_TAU + agent_period)
+        self.error_trend = np.zeros((num, 3))
+        self.error_roughness_sq = np.zeros((num, 3))
+        self.last_error = np.zeros((num, 3))
         self.observe = observe
         self.max_steps = int(math.ceil(scenario.duration / self.agent_period - 1e-9))
         self._dt = scenario.params.dt
@@ -334,6 +375,17 @@ class TaskBatch:
             self.privileged,
             self.full_obs[i : i + 1],
         )
+        self.error_trend[i] = 0.0
+        self.error_roughness_sq[i] = 0.0
+        self.last_error[i] = self.full_obs[i, 0:3]
+
+    def _update_context(self) -> None:
+        """Low-pass the camera error (its observed, scaled value) and its per-step change."""
+        error = self.full_obs[:, 0:3]
+        a = self.context_alpha
+        self.error_trend += a * (error - self.error_trend)
+        self.error_roughness_sq += a * ((error - self.last_error) ** 2 - self.error_roughness_sq)
+        self.last_error[:] = error
 
     def _initial_aux(self, ep: Episode, gust: np.ndarray) -> np.ndarray:
         """Observables at t = 0: the carrier rests on the start of its reference (homed encoders)."""
@@ -360,7 +412,7 @@ class TaskBatch:
 
     def _task_step(self, actions: np.ndarray) -> bool:
         """One compiled call for every system; False (nothing changed) when an action is not finite."""
-        return _task_step(
+        stepped = _task_step(
             actions,
             self.mem,
             self.gusts,
@@ -372,6 +424,9 @@ class TaskBatch:
             self.terms,
             self.reward,
         )
+        if stepped and self.with_context:
+            self._update_context()
+        return stepped
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Advance every system by one agent period; returns reward, terminated, truncated.
@@ -395,8 +450,13 @@ class TaskBatch:
 
     @property
     def obs(self) -> np.ndarray:
-        """Current observations (num, obs_dim), float64: the selected columns of ``full_obs``."""
-        return self.full_obs if self._all_columns else self.full_obs[:, self.obs_columns]
+        """Current observations (num, obs_dim), float64: the selected columns of ``full_obs`` and, for
+        observation sets with context fields, the error trend and roughness (clipped like the rest)."""
+        obs = self.full_obs if self._all_columns else self.full_obs[:, self.obs_columns]
+        if self.with_context:
+            context = np.concatenate([self.error_trend, np.sqrt(self.error_roughness_sq)], axis=1)
+            obs = np.concatenate([obs, np.clip(context, -OBS_CLIP, OBS_CLIP)], axis=1)
+        return obs
 
     @property
     def status(self) -> np.ndarray:

@@ -1,0 +1,395 @@
+"""Benchmark statistics and report: per-controller summaries, the best classical bars, figures over
+training seeds (median and interquartile mean with a 95 % stratified-bootstrap interval, from
+``rliable``, the reference implementation of Agarwal et al. 2021), tables and plots.
+
+A **score** is the mean RMSE over the evaluation episodes divided by PD's mean RMSE on the same
+episodes. One learned model is one training seed; models under one label are the seeds of that
+label and are never pooled: each gets its score, the label gets the median / IQM over them.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+RANDOMIZED_SUFFIX = " [rand]"
+METRICS = ("rmse_mm", "max_mm", "motor_rms_mrad", "saturation_pct", "slack_pct", "energy_J", "return", "failed")
+SAFE_RATIO = 1.05  # a safe agent is at most this multiple of PD's RMSE on every scenario
+BOOTSTRAP_REPS = 5000
+CI_SIZE = 0.95
+
+
+@dataclass(frozen=True)
+class Bars:
+    """The classical bars of one scenario: the controller labels and their scores (RMSE / PD)."""
+
+    one_tuning: str
+    one_tuning_score: float
+    oracle: str
+    oracle_score: float
+
+
+def mean_ci(values: list[float]) -> tuple[float, float]:
+    """Mean and half-width of a 95 % Student-t interval over evaluation episodes."""
+    from scipy import stats
+
+    x = np.asarray(values, dtype=np.float64)
+    if len(x) < 2:
+        return float(x.mean()), float("nan")
+    half = stats.t.ppf(0.975, len(x) - 1) * x.std(ddof=1) / math.sqrt(len(x))
+    return float(x.mean()), float(half)
+
+
+def is_randomized(name: str) -> bool:
+    return name.endswith(RANDOMIZED_SUFFIX)
+
+
+def base_name(name: str) -> str:
+    return name[: -len(RANDOMIZED_SUFFIX)] if is_randomized(name) else name
+
+
+def summarise(episodes: list[dict], scenario_order: tuple[str, ...]) -> list[dict]:
+    """One row per (scenario, controller): every metric's mean and 95 % interval over the episodes,
+    and ``rmse_vs_pd`` against PD (or ``PD [rand]``) on the same episodes."""
+    keys = sorted(
+        {(e["scenario"], e["controller"]) for e in episodes},
+        key=lambda k: (scenario_order.index(k[0]) if k[0] in scenario_order else 99, k[1]),
+    )
+    rows, pd_rmse = [], {}
+    for scen, name in keys:
+        eps = [e for e in episodes if e["scenario"] == scen and e["controller"] == name]
+        row = {"scenario": scen, "controller": name, "label": eps[0].get("label", name), "episodes": len(eps)}
+        for m in METRICS:
+            vals = [np.mean(e[m]) if m == "saturation_pct" else float(e[m]) for e in eps]
+            row[m], row[m + "_ci"] = mean_ci(vals)
+        row["saturation_pct_per_motor"] = np.mean([e["saturation_pct"] for e in eps], axis=0).tolist()
+        if base_name(name) == "PD":
+            pd_rmse[scen, is_randomized(name)] = row["rmse_mm"]
+        rows.append(row)
+    for row in rows:
+        base = pd_rmse.get((row["scenario"], is_randomized(row["controller"])))
+        row["rmse_vs_pd"] = row["rmse_mm"] / base if base else float("nan")
+    return rows
+
+
+def episode_interval(episodes: list[dict], name: str, scenario: str) -> tuple[float, float]:
+    """95 % bootstrap interval (resampling evaluation episodes, paired with PD) of one controller's
+    score; for a controller that is a single deterministic policy (the classical ones)."""
+    from arch.bootstrap import IIDBootstrap
+
+    pd_name = "PD" + (RANDOMIZED_SUFFIX if is_randomized(name) else "")
+    by_seed = {e["seed"]: e["rmse_mm"] for e in episodes if e["scenario"] == scenario and e["controller"] == name}
+    pd = {e["seed"]: e["rmse_mm"] for e in episodes if e["scenario"] == scenario and e["controller"] == pd_name}
+    seeds = sorted(by_seed)
+    if len(seeds) < 2:
+        return float("nan"), float("nan")
+    x = np.array([by_seed[s] for s in seeds])
+    y = np.array([pd[s] for s in seeds])
+    boot = IIDBootstrap(x, y, seed=0)
+    lo, hi = boot.conf_int(lambda a, b: np.mean(a) / np.mean(b), reps=BOOTSTRAP_REPS, method="percentile", size=CI_SIZE)
+    return float(lo[0]), float(hi[0])
+
+
+def seed_statistics(scores: list[float]) -> dict[str, float]:
+    """Median and interquartile mean over training seeds with 95 % stratified-bootstrap intervals."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    matrix = np.asarray(scores, dtype=np.float64).reshape(-1, 1)  # (seeds, one task)
+
+    def aggregate(x):  # rliable's aggregate_median is a median over tasks; here: over the seeds of one task
+        return np.array([np.median(x), metrics.aggregate_iqm(x)])
+
+    point, interval = rly.get_interval_estimates(
+        {"agent": matrix}, aggregate, reps=BOOTSTRAP_REPS, random_state=np.random.RandomState(0)
+    )
+    (median, iqm), ci = point["agent"], interval["agent"]
+    return {
+        "median": float(median),
+        "median_lo": float(ci[0, 0]),
+        "median_hi": float(ci[1, 0]),
+        "iqm": float(iqm),
+        "iqm_lo": float(ci[0, 1]),
+        "iqm_hi": float(ci[1, 1]),
+    }
+
+
+def verdict(lo: float, hi: float, bar: float) -> str:
+    """``win`` when the whole interval is below the bar, ``loss`` when above, else ``tie``."""
+    if hi < bar:
+        return "win"
+    if lo > bar:
+        return "loss"
+    return "tie"
+
+
+def classical_bars(rows: list[dict], gains: dict[str, Any], randomized: bool = False) -> dict[str, Bars]:
+    """Per scenario, the one-tuning bar (the sweep's single best rung for all scenarios) and the
+    per-scenario oracle (the sweep's best rung for that scenario), scored on the evaluation seeds."""
+    from .classical import label
+
+    suffix = RANDOMIZED_SUFFIX if randomized else ""
+    one = gains["one_tuning_best"]
+    out = {}
+    for scen in dict.fromkeys(r["scenario"] for r in rows):
+        score = {r["controller"]: r["rmse_vs_pd"] for r in rows if r["scenario"] == scen}
+        oracle = gains["oracle"].get(scen)
+        one_name = label(one["kind"], one["gain"]) + suffix
+        oracle_name = label(oracle["kind"], oracle["gain"]) + suffix if oracle else None
+        if one_name in score and oracle_name in score:
+            out[scen] = Bars(one_name, score[one_name], oracle_name, score[oracle_name])
+    return out
+
+
+def agent_groups(episodes: list[dict], rows: list[dict], bars: dict[str, Bars], randomized: bool) -> list[dict]:
+    """Per learned label and scenario: the per-seed scores, their median / IQM with intervals, the
+    ratios to both classical bars with a verdict, and the safety check against PD."""
+    groups = []
+    learned = [r for r in rows if r.get("kind") == "learned" and is_randomized(r["controller"]) == randomized]
+    for label in dict.fromkeys(r["label"] for r in learned):
+        for scen in dict.fromkeys(r["scenario"] for r in learned if r["label"] == label):
+            members = [r for r in learned if r["label"] == label and r["scenario"] == scen]
+            scores = [r["rmse_vs_pd"] for r in members]
+            stats = seed_statistics(scores)
+            group = {"label": label, "scenario": scen, "seeds": len(members), "scores": scores, **stats}
+            group["extra_failures"] = [extra_failures(episodes, r["controller"], scen) for r in members]
+            group["safe"] = all(s <= SAFE_RATIO for s in scores) and not any(group["extra_failures"])
+            bar = bars.get(scen)
+            if bar is not None:
+                for key, name, value in (
+                    ("one", bar.one_tuning, bar.one_tuning_score),
+                    ("oracle", bar.oracle, bar.oracle_score),
+                ):
+                    group[f"bar_{key}"] = name
+                    group[f"bar_{key}_score"] = value
+                    group[f"vs_{key}"] = stats["median"] / value
+                    group[f"vs_{key}_lo"] = stats["median_lo"] / value
+                    group[f"vs_{key}_hi"] = stats["median_hi"] / value
+                    group[f"verdict_{key}"] = verdict(stats["median_lo"], stats["median_hi"], value)
+            groups.append(group)
+    return groups
+
+
+def extra_failures(episodes: list[dict], name: str, scenario: str) -> int:
+    """Episodes in which the controller terminated on a failure and PD (same seed, same pass) did not."""
+    pd_name = "PD" + (RANDOMIZED_SUFFIX if is_randomized(name) else "")
+    pd_failed = {
+        e["seed"] for e in episodes if e["scenario"] == scenario and e["controller"] == pd_name and e["failed"]
+    }
+    return sum(
+        1
+        for e in episodes
+        if e["scenario"] == scenario and e["controller"] == name and e["failed"] and e["seed"] not in pd_failed
+    )
+
+
+def fmt_interval(value: float, lo: float, hi: float, digits: int = 3) -> str:
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return f"{value:.{digits}f}"
+    return f"{value:.{digits}f} [{lo:.{digits}f}, {hi:.{digits}f}]"
+
+
+def controller_table(rows: list[dict], episodes: list[dict]) -> str:
+    out = [
+        "| scenario | controller | RMSE (mm) | RMSE / PD [95 % CI] | max error (mm) | motor RMS error (mrad) "
+        "| saturated 1/2/3 (%) | slack (%) | energy (J) | return | failures |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        sat = " / ".join(f"{s:.1f}" for s in r["saturation_pct_per_motor"])
+        lo, hi = episode_interval(episodes, r["controller"], r["scenario"])
+        out.append(
+            f"| {r['scenario']} | {r['controller']} | {r['rmse_mm']:.2f} ± {r['rmse_mm_ci']:.2f} "
+            f"| {fmt_interval(r['rmse_vs_pd'], lo, hi)} | {r['max_mm']:.2f} ± {r['max_mm_ci']:.2f} "
+            f"| {r['motor_rms_mrad']:.2f} | {sat} | {r['slack_pct']:.1f} | {r['energy_J']:.0f} "
+            f"| {r['return']:.1f} ± {r['return_ci']:.1f} | {r['failed'] * r['episodes']:.0f}/{r['episodes']} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def bars_table(rows: list[dict], bars: dict[str, Bars]) -> str:
+    pd = {r["scenario"]: r["rmse_mm"] for r in rows if base_name(r["controller"]) == "PD"}
+    rmse = {(r["scenario"], r["controller"]): r["rmse_mm"] for r in rows}
+    out = [
+        "| scenario | PD RMSE (mm) | best classical, one tuning for all scenarios | RMSE (mm) | / PD "
+        "| best classical, tuned per scenario (oracle) | RMSE (mm) | / PD |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for scen, b in bars.items():
+        out.append(
+            f"| {scen} | {pd.get(scen, float('nan')):.2f} | {b.one_tuning} | {rmse[scen, b.one_tuning]:.2f} "
+            f"| {b.one_tuning_score:.3f} | {b.oracle} | {rmse[scen, b.oracle]:.2f} | {b.oracle_score:.3f} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def groups_table(groups: list[dict]) -> str:
+    out = [
+        "| scenario | agent | seeds | per-seed RMSE / PD | median [95 % CI] | IQM [95 % CI] "
+        "| / best classical, one tuning | vs it | / best classical, per scenario | vs it | safe |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for g in groups:
+        per_seed = ", ".join(f"{s:.3f}" for s in g["scores"])
+        safe = (
+            "yes"
+            if g["safe"]
+            else "NO" + (f" ({sum(g['extra_failures'])} extra failures)" if any(g["extra_failures"]) else "")
+        )
+        one = fmt_interval(g.get("vs_one", math.nan), g.get("vs_one_lo", math.nan), g.get("vs_one_hi", math.nan))
+        oracle = fmt_interval(
+            g.get("vs_oracle", math.nan), g.get("vs_oracle_lo", math.nan), g.get("vs_oracle_hi", math.nan)
+        )
+        out.append(
+            f"| {g['scenario']} | {g['label']} | {g['seeds']} | {per_seed} "
+            f"| {fmt_interval(g['median'], g['median_lo'], g['median_hi'])} "
+            f"| {fmt_interval(g['iqm'], g['iqm_lo'], g['iqm_hi'])} | {one} | {g.get('verdict_one', '-')} "
+            f"| {oracle} | {g.get('verdict_oracle', '-')} | {safe} |"
+        )
+    return "\n".join(out) + "\n"
+
+
+def gains_text(gains: dict[str, Any]) -> str:
+    from .classical import label
+
+    one = gains["one_tuning_best"]
+    lines = [
+        f"Integral gains from `{gains.get('command', 'python -m agents.classical')}` on training seeds "
+        f"{gains.get('seeds', '')} (never the evaluation seeds):",
+        "* one tuning for all five scenarios (least geometric mean of RMSE / PD): "
+        f"**{label(one['kind'], one['gain'])}** "
+        f"(geometric mean {math.exp(one['log_geomean_vs_pd']):.3f}); per kind: "
+        + ", ".join(f"{k} k={g:g}" for k, g in gains["one_tuning"].items()),
+        "* tuned per scenario: "
+        + "; ".join(
+            f"{s}: " + ", ".join(f"{k} k={g:g}" for k, g in per.items()) + f" (best: {label(**gains['oracle'][s])})"
+            for s, per in gains["per_scenario"].items()
+        ),
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def report_markdown(
+    rows: list[dict], episodes: list[dict], gains: dict[str, Any], header: str = ""
+) -> tuple[str, list[dict]]:
+    """The whole benchmark report, and the agent groups (both passes) it tabulates."""
+    parts = [header, "## Classical gains\n", gains_text(gains)]
+    groups = []
+    for randomized, title in ((False, "as the scenarios define them"), (True, "with domain randomisation")):
+        pass_rows = [r for r in rows if is_randomized(r["controller"]) == randomized]
+        if not pass_rows:
+            continue
+        bars = classical_bars(pass_rows, gains, randomized)
+        pass_groups = agent_groups(episodes, pass_rows, bars, randomized)
+        groups.extend({**g, "randomized": randomized} for g in pass_groups)
+        parts += [f"## Best classical per scenario, {title}\n", bars_table(pass_rows, bars)]
+        if pass_groups:
+            parts += [
+                f"## Agents over training seeds, {title}\n",
+                "Score: mean RMSE / PD's on the same episodes, per seed; median and IQM over seeds with 95 % "
+                "stratified-bootstrap intervals (rliable); a win needs the whole interval below the bar, "
+                f"else tie; safe: every seed <= {SAFE_RATIO} x PD and no failure PD does not have.\n",
+                groups_table(pass_groups),
+            ]
+        parts += [f"## All controllers, {title}\n", controller_table(pass_rows, episodes)]
+    return "\n".join(parts), groups
+
+
+def figure_png(fig) -> bytes:
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    return buf.getvalue()
+
+
+def plots(out: Path, episodes: list[dict], rows: list[dict], groups: list[dict], write) -> list[Path]:
+    """RMSE bars per controller, per-seed spread of every agent, first-episode error traces."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    written = []
+    plain = [r for r in rows if not is_randomized(r["controller"])]
+    scenarios = list(dict.fromkeys(r["scenario"] for r in plain))
+    labels = list(dict.fromkeys(r["label"] for r in plain))
+    fig, ax = plt.subplots(figsize=(max(6, 2.4 * len(scenarios)), 4.0))
+    width = 0.8 / max(len(labels), 1)
+    for j, lab in enumerate(labels):
+        vals = [
+            np.median([r["rmse_mm"] for r in plain if r["scenario"] == s and r["label"] == lab] or [np.nan])
+            for s in scenarios
+        ]
+        ax.bar(np.arange(len(scenarios)) + j * width, vals, width, label=lab)
+    ax.set_xticks(np.arange(len(scenarios)) + 0.4 - width / 2, scenarios, fontsize=8)
+    ax.set(ylabel="Cartesian RMSE [mm] (log; median over seeds)", yscale="log", title="Tracking error per controller")
+    ax.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    write(out / "rmse_bars.png", figure_png(fig))
+    written.append(out / "rmse_bars.png")
+    plt.close(fig)
+    plain_groups = [g for g in groups if not g.get("randomized")]
+    if plain_groups:
+        agents = list(dict.fromkeys(g["label"] for g in plain_groups))
+        fig, ax = plt.subplots(figsize=(max(6, 2.4 * len(scenarios)), 4.0))
+        for j, lab in enumerate(agents):
+            for i, s in enumerate(scenarios):
+                g = next((g for g in plain_groups if g["label"] == lab and g["scenario"] == s), None)
+                if g is None:
+                    continue
+                x = i + (j - (len(agents) - 1) / 2) * 0.8 / max(len(agents), 1)
+                ax.scatter([x] * len(g["scores"]), g["scores"], s=14, color=f"C{j}", label=lab if i == 0 else None)
+                ax.errorbar(
+                    x,
+                    g["median"],
+                    yerr=[[g["median"] - g["median_lo"]], [g["median_hi"] - g["median"]]],
+                    fmt="_",
+                    color=f"C{j}",
+                    ms=14,
+                    capsize=3,
+                )
+                if "bar_one" in g and j == 0:
+                    ax.hlines(
+                        g["bar_one_score"],
+                        i - 0.4,
+                        i + 0.4,
+                        colors="k",
+                        linestyles="--",
+                        label="best classical, one tuning" if i == 0 else None,
+                    )
+                    ax.hlines(
+                        g["bar_oracle_score"],
+                        i - 0.4,
+                        i + 0.4,
+                        colors="grey",
+                        linestyles=":",
+                        label="best classical, per scenario" if i == 0 else None,
+                    )
+        ax.axhline(1.0, color="r", lw=0.8, label="PD")
+        ax.set_xticks(range(len(scenarios)), scenarios, fontsize=8)
+        ax.set(ylabel="RMSE / PD (log)", yscale="log", title="Per-seed scores (dots), median and 95 % CI")
+        ax.legend(fontsize=6)
+        fig.tight_layout()
+        write(out / "seed_spread.png", figure_png(fig))
+        written.append(out / "seed_spread.png")
+        plt.close(fig)
+    for s in scenarios:
+        fig, ax = plt.subplots(figsize=(7, 3.2))
+        for lab in labels:
+            ep = next((e for e in episodes if e["scenario"] == s and e.get("label") == lab and "trace" in e), None)
+            if ep:
+                ax.plot(ep["trace"]["t"], ep["trace"]["error_mm"], label=lab, lw=1)
+        ax.set(
+            title=f"{s}: tracking error, first evaluation episode", xlabel="t [s]", ylabel="error [mm]", yscale="log"
+        )
+        ax.legend(fontsize=6)
+        fig.tight_layout()
+        name = out / f"error_{s}.png"
+        write(name, figure_png(fig))
+        written.append(name)
+        plt.close(fig)
+    return written

@@ -1,0 +1,126 @@
+"""The classical ladder, its gain sweep, the benchmark's best-classical bars and figures over seeds."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from agents import classical, report
+from agents.benchmark import SCENARIO_IDS, default_controllers, run_benchmark
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_committed_gains_file_holds_the_argmin_of_its_own_table():
+    data = classical.load_gains()
+    chosen = classical.choose(data["table"])
+    for key in ("one_tuning", "one_tuning_best", "per_scenario", "oracle"):
+        assert data[key] == chosen[key], key
+    scenarios = {r["scenario"] for r in data["table"]}
+    assert scenarios == set(SCENARIO_IDS)  # tuned on all five benchmark scenarios
+    assert data["seeds"].startswith(str(classical.SWEEP_SEED0))  # training seeds, not the evaluation seeds
+
+
+def test_choose_picks_the_least_geometric_mean_and_disqualifies_failures():
+    def row(scenario, kind, gain, ratio, failures=0):
+        return {"scenario": scenario, "kind": kind, "gain": gain, "rmse_mm": ratio, "rmse_vs_pd": ratio,
+                "failures": failures}  # fmt: skip
+
+    table = [row(s, "PD", None, 1.0) for s in "ab"] + [row(s, "PD+FF", None, 0.9) for s in "ab"]
+    table += [row("a", "PD+I", 1.0, 0.5), row("b", "PD+I", 1.0, 1.2)]  # geometric mean 0.77
+    table += [row("a", "PD+I", 5.0, 0.1), row("b", "PD+I", 5.0, 0.01, failures=1)]  # best, but fails on b
+    table += [row("a", "PD+FF+I", 1.0, 0.7), row("b", "PD+FF+I", 1.0, 0.95)]
+    choice = classical.choose(table)
+    assert choice["one_tuning_best"]["kind"] == "PD+I" and choice["one_tuning_best"]["gain"] == 1.0
+    assert choice["per_scenario"]["a"]["PD+I"] == 5.0 and choice["per_scenario"]["b"]["PD+I"] == 1.0
+    assert choice["oracle"]["a"] == {"kind": "PD+I", "gain": 5.0}
+    assert choice["oracle"]["b"] == {"kind": "PD+FF", "gain": None}  # the failed rung is not an oracle
+
+
+def test_sweep_cli_writes_a_consistent_file(tmp_path):
+    out = tmp_path / "gains.yaml"
+    assert classical.main(["--episodes", "1", "--gains", "1,5", "--out", str(out)]) == 0
+    data = yaml.safe_load(out.read_text())
+    assert {r["gain"] for r in data["table"]} == {None, 1.0, 5.0}
+    assert data["one_tuning_best"] == classical.choose(data["table"])["one_tuning_best"]
+
+
+def test_sweep_rejects_bad_arguments_before_any_work(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "agents.classical", "--episodes", "0", "--out", str(tmp_path / "g.yaml")],
+        capture_output=True, text=True, cwd=ROOT, timeout=60,
+    )  # fmt: skip
+    assert proc.returncode == 2 and "--episodes" in proc.stderr and not any(tmp_path.iterdir())
+    proc = subprocess.run(
+        [sys.executable, "-m", "agents.classical", "--gains", "1,-2", "--out", str(tmp_path / "g.yaml")],
+        capture_output=True, text=True, cwd=ROOT, timeout=60,
+    )  # fmt: skip
+    assert proc.returncode == 2 and "--gains" in proc.stderr and not any(tmp_path.iterdir())
+
+
+def test_ladder_labels_and_per_scenario_rungs():
+    ctrls = default_controllers()
+    names = [c.name for c in ctrls]
+    gains = classical.load_gains()
+    one = gains["one_tuning"]
+    assert names[:4] == ["PD", "PD+FF", f"PD+I k={one['PD+I']:g}", f"PD+FF+I k={one['PD+FF+I']:g}"]
+    for scen in SCENARIO_IDS:
+        for kind in classical.INTEGRAL_KINDS:
+            name = classical.label(kind, gains["per_scenario"][scen][kind])
+            ctrl = next(c for c in ctrls if c.name == name)
+            assert ctrl.scenarios is None or scen in ctrl.scenarios
+    with pytest.raises(ValueError, match="one of"):
+        classical.policy_for("PID")
+    with pytest.raises(ValueError, match="gain > 0"):
+        classical.policy_for("PD+I", -1.0)
+
+
+def test_benchmark_report_names_both_best_classical_bars(tmp_path):
+    ctrls = default_controllers(("CPRD-Paper1-v0",))
+    _, rows = run_benchmark(ctrls, 1, ("CPRD-Paper1-v0",), tmp_path, make_plots=False, with_randomization=False)
+    text = (tmp_path / "benchmark.md").read_text()
+    assert "best classical" in text
+    for label in ("| PD |", "| PD+FF |", "| PD+I k=", "| PD+FF+I k="):
+        assert label in text
+    gains = classical.load_gains()
+    oracle = classical.label(**gains["oracle"]["CPRD-Paper1-v0"])
+    by_name = {r["controller"]: r for r in rows}
+    assert by_name[oracle]["rmse_vs_best_oracle"] == pytest.approx(1.0)
+    assert (tmp_path / "seeds.csv").is_file()
+
+
+def test_seed_statistics_are_rliable_intervals_around_the_median():
+    stats = report.seed_statistics([0.2, 0.3, 0.9])
+    assert stats["median"] == pytest.approx(0.3)
+    assert stats["median_lo"] <= 0.3 <= stats["median_hi"]
+    assert stats["iqm_lo"] <= stats["iqm"] <= stats["iqm_hi"]
+    assert report.seed_statistics([0.2, 0.3, 0.9]) == stats  # seeded bootstrap: reproducible
+
+
+def test_verdict_counts_a_win_only_when_the_interval_clears_the_bar():
+    assert report.verdict(0.1, 0.4, 0.5) == "win"
+    assert report.verdict(0.1, 0.6, 0.5) == "tie"
+    assert report.verdict(0.6, 0.7, 0.5) == "loss"
+
+
+def test_agent_groups_score_each_seed_and_check_safety():
+    episodes, rows = [], []
+    for name, ratio, failed in (("PD", 1.0, False), ("A #0", 0.5, False), ("A #1", 0.7, False), ("A #2", 1.2, True)):
+        for seed in (1, 2):
+            episodes.append({"scenario": "s", "controller": name, "label": name.split()[0], "seed": seed,
+                             "rmse_mm": ratio, "failed": failed})  # fmt: skip
+        rows.append({"scenario": "s", "controller": name, "label": name.split()[0], "rmse_vs_pd": ratio,
+                     "kind": "classical" if name == "PD" else "learned"})  # fmt: skip
+    bars = {"s": report.Bars("PD", 1.0, "PD", 1.0)}
+    (group,) = report.agent_groups(episodes, rows, bars, randomized=False)
+    assert group["seeds"] == 3 and group["scores"] == [0.5, 0.7, 1.2]
+    assert group["median"] == pytest.approx(0.7)
+    assert not group["safe"] and group["extra_failures"] == [0, 0, 2]
+    assert math.isclose(group["vs_one"], 0.7) and group["verdict_one"] == "tie"
+    assert np.isfinite(group["iqm"])
