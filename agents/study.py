@@ -1,0 +1,646 @@
+"""Multi-seed studies on Optuna: ``python -m agents.study run|report``.
+
+A study is a grid of cells (algo, training env, seed). Its state lives in an Optuna RDB storage: an
+SQLite file by default (``sqlite:///runs/studies.db``), a PostgreSQL database when several machines
+work on one study (``postgresql://user:password@host/db``; every worker is the same command with the
+same ``--storage``). Nothing else is shared between workers, and there is no table of our own:
+
+- every cell is an Optuna trial enqueued with fixed parameters; a worker claims one by popping a
+  waiting trial (``study.optimize(n_trials=1)``, which the storage makes atomic);
+- a running trial sends Optuna heartbeats; a worker killed in a cell stops sending them, and the
+  next worker that looks (``fail_stale_trials``) marks its trial failed after the grace period;
+  ``RetryHeartbeatStaleTrialCallback`` then enqueues the same cell again, done from scratch in a new
+  run folder;
+- a worker returns when every cell has a complete trial (it waits while the last cells run
+  elsewhere, so that it can take over any of them that goes stale);
+- a cell that a race gave to two trials is trained once: the later claim yields (pruned, no
+  training); should two complete anyway, the report keeps the first and counts the other.
+
+Each cell trains with ``train.main`` (same run folders, configs and checkpoints as ``train.py``),
+then evaluates the run's best model (else its final one) with :mod:`agents.benchmark` on the
+benchmark's evaluation seeds against the classical ladder; the per-scenario figures and the run
+folder are the trial's user attributes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import math
+import os
+import socket
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+DEFAULT_STORAGE = "sqlite:///runs/studies.db"
+GRID_ATTR = "cprd_grid"
+CELL_KEYS = ("algo", "env", "seed")
+FIGURES = (
+    "rmse_mm",
+    "rmse_vs_pd",
+    "rmse_vs_best_one",
+    "rmse_vs_best_oracle",
+    "saturation_pct",
+    "slack_pct",
+    "failures",
+    "episodes",
+)
+MAX_RETRY = 3  # a cell whose worker dies this often is left failed (the report lists it missing)
+
+
+def import_train():
+    """``train.py`` sits at the repository root, beside this package (not an installed module)."""
+    root = str(Path(__file__).resolve().parents[1])
+    if root not in sys.path:
+        sys.path.insert(0, root)
+    import train
+
+    return train
+
+
+class StudyError(ValueError):
+    """Bad input or an unusable storage: reported as one line, exit 2, before any training."""
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Input and storage
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"0-4"`` -> [0, 1, 2, 3, 4]; ``"0,2,5"``; ``"3"``; ranges and lists combine (``"0-2,7"``)."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        lo, sep, hi = part.strip().partition("-")
+        try:
+            first, last = int(lo), int(hi) if sep else int(lo)
+        except ValueError:
+            raise StudyError(f"--seeds {text!r}: expected non-negative integers like 0-4 or 0,2,5") from None
+        if last < first:
+            raise StudyError(f"--seeds {text!r}: range {part.strip()} is empty (write low-high, e.g. {last}-{first})")
+        seeds.extend(s for s in range(first, last + 1) if s not in seeds)
+    return seeds
+
+
+def storage_url(url: str) -> str:
+    """The SQLAlchemy URL: ``postgresql://`` goes through psycopg 3 when psycopg2 is not installed."""
+    scheme, sep, rest = url.partition("://")
+    if sep and scheme in ("postgresql", "postgres"):
+        try:
+            import psycopg2  # noqa: F401
+        except ImportError:
+            return f"postgresql+psycopg://{rest}"
+    return url
+
+
+def masked(url: str) -> str:
+    try:
+        from sqlalchemy.engine import make_url
+
+        return make_url(url).render_as_string(hide_password=True)
+    except Exception:  # noqa: BLE001 - an unparsable URL is shown as given
+        return url
+
+
+def open_storage(url: str, heartbeat: int | None = None, grace: int | None = None):
+    """An Optuna ``RDBStorage`` on ``url`` (tables created if needed), with heartbeats and stale-trial
+    retry when ``heartbeat`` is given; :class:`StudyError` if it cannot be reached."""
+    import optuna
+
+    url = storage_url(url)
+    engine_kwargs: dict[str, Any] = {}
+    if url.startswith("sqlite:///") and url != "sqlite:///:memory:":
+        Path(url.removeprefix("sqlite:///")).parent.mkdir(parents=True, exist_ok=True)
+        engine_kwargs["connect_args"] = {"timeout": 60}  # workers on one file wait for each other's writes
+    elif url.startswith("postgres"):
+        engine_kwargs["connect_args"] = {"connect_timeout": 10}
+    hb: dict[str, Any] = {}
+    if heartbeat is not None:
+        hb = {
+            "heartbeat_interval": heartbeat,
+            "grace_period": grace or 3 * heartbeat,
+            "heartbeat_stale_trial_callback": optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY),
+        }
+    try:
+        return optuna.storages.RDBStorage(url, engine_kwargs=engine_kwargs, **hb)
+    except Exception as exc:  # noqa: BLE001 - any driver error means: not usable
+        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        raise StudyError(f"--storage {masked(url)}: cannot be used ({first})") from None
+
+
+def load_grid_study(storage, name: str, grid: dict[str, Any] | None):
+    """The study ``name`` with its grid; with ``grid``, created if missing and checked to hold that grid."""
+    import optuna
+
+    if grid is None:
+        try:
+            study = optuna.load_study(study_name=name, storage=storage)
+        except KeyError:
+            raise StudyError(f"--study {name!r}: no such study in this storage") from None
+    else:
+        study = optuna.create_study(study_name=name, storage=storage, load_if_exists=True, direction="minimize")
+        if GRID_ATTR not in study.user_attrs:
+            study.set_user_attr(GRID_ATTR, grid)
+    stored = optuna.load_study(study_name=name, storage=storage).user_attrs.get(GRID_ATTR)
+    if stored is None:
+        raise StudyError(f"--study {name!r} exists but is not a study grid (made by another tool, e.g. agents.tune)")
+    if grid is not None and stored != grid:
+        diff = ", ".join(f"{k}: {stored.get(k)!r} there, {v!r} here" for k, v in grid.items() if stored.get(k) != v)
+        raise StudyError(f"--study {name!r} exists with another grid ({diff}); use another --study name")
+    return study, stored
+
+
+def cells_of(grid: dict[str, Any]) -> list[tuple[str, str, int]]:
+    return [(a, e, s) for a in grid["algos"] for e in grid["envs"] for s in grid["seeds"]]
+
+
+def cell_of(trial) -> tuple[str, str, int] | None:
+    """The (algo, env, seed) a trial was queued for (its fixed or recorded parameters), else None."""
+    params = trial.system_attrs.get("fixed_params") or trial.params
+    if not all(k in params for k in CELL_KEYS):
+        return None
+    return params["algo"], params["env"], int(params["seed"])
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Training and evaluation of one cell
+
+
+def scaled_overrides(algo: str, env_id: str, timesteps: int | None) -> list[str]:
+    """``--set`` values that scale ``learning_starts`` and ``eval_freq`` down to a small step budget, so
+    that a short cell still learns and evaluates once (at its end)."""
+    import yaml
+
+    train = import_train()
+    if timesteps is None:
+        return []
+    data = yaml.safe_load((train.CONFIG_DIR / f"{algo}.yaml").read_text()) or {}
+    config = {**(data.get("default") or {}), **(data.get(env_id) or {})}
+    out = [f"eval_freq={min(int(config.get('eval_freq', 10_000)), timesteps)}"]
+    if "learning_starts" in config:
+        out.append(f"learning_starts={min(int(config['learning_starts']), max(1, timesteps // 2))}")
+    return out
+
+
+def train_cell(cell: tuple[str, str, int], grid: dict[str, Any], log_dir: Path, threads: int) -> Path:
+    """Train one cell with ``train.main``; returns the run folder it made under ``log_dir``."""
+    train = import_train()
+    algo, env_id, seed = cell
+    argv = ["--algo", algo, "--env", env_id, "--seed", str(seed), "--log-dir", str(log_dir)]
+    argv += ["--threads", str(threads), "--no-benchmark", "--no-progress"]
+    if grid["timesteps"] is not None:
+        argv += ["--timesteps", str(grid["timesteps"])]
+    for item in [*scaled_overrides(algo, env_id, grid["timesteps"]), *grid["sets"]]:
+        argv += ["--set", item]
+    rc = train.main(argv)
+    if rc != 0:
+        raise RuntimeError(f"train.main({' '.join(argv)}) returned {rc}")
+    runs = [d for d in log_dir.iterdir() if (d / "config.yaml").is_file()]
+    if len(runs) != 1:
+        raise RuntimeError(f"expected one run folder in {log_dir}, found {[d.name for d in runs]}")
+    return runs[0]
+
+
+def evaluate_run(run_dir: Path, episodes: int, scenarios: tuple[str, ...]) -> tuple[str, dict[str, dict]]:
+    """Benchmark the run's best model (else its final one) against the classical ladder; the model's
+    file name and its figures per scenario (NaN for ratios the benchmark does not give)."""
+    from agents.benchmark import default_controllers, load_model, run_benchmark
+
+    best = run_dir / "best" / "best_model.zip"
+    model_path = best if best.is_file() else run_dir / "final_model.zip"
+    agent = load_model(model_path)
+    _, rows = run_benchmark(
+        [*default_controllers(), agent],
+        episodes,
+        scenarios,
+        out=run_dir / "study_benchmark",
+        make_plots=False,
+        with_randomization=False,
+    )
+    figures = {}
+    for row in rows:
+        if row["controller"] != agent.name:
+            continue
+        figures[row["scenario"]] = {
+            "rmse_mm": float(row["rmse_mm"]),
+            "rmse_vs_pd": float(row.get("rmse_vs_pd", math.nan)),
+            "rmse_vs_best_one": float(row.get("rmse_vs_best_one", math.nan)),
+            "rmse_vs_best_oracle": float(row.get("rmse_vs_best_oracle", math.nan)),
+            "saturation_pct": float(row["saturation_pct"]),
+            "slack_pct": float(row["slack_pct"]),
+            "failures": int(round(row["failed"] * row["episodes"])),
+            "episodes": int(row["episodes"]),
+        }
+    return str(model_path.relative_to(run_dir)), figures
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Worker
+
+
+def queue_missing_cells(study, grid: dict[str, Any]) -> None:
+    """Enqueue every cell that has no waiting, running or complete trial (a first worker, or a cell
+    whose trial failed)."""
+    from optuna.trial import TrialState
+
+    live = (TrialState.WAITING, TrialState.RUNNING, TrialState.COMPLETE)
+    held = {cell_of(t) for t in study.get_trials(deepcopy=False, states=live)}
+    for algo, env_id, seed in cells_of(grid):
+        if (algo, env_id, seed) not in held:
+            study.enqueue_trial({"algo": algo, "env": env_id, "seed": seed})
+
+
+def make_objective(study, grid: dict[str, Any], runs_dir: Path, threads: int):
+    import optuna
+    from optuna.trial import TrialState
+
+    def objective(trial: optuna.Trial) -> float:
+        frozen = study._storage.get_trial(trial._trial_id)
+        cell = cell_of(frozen)
+        if cell is None:  # another worker popped the waiting trial first: the sampler made this one
+            raise optuna.TrialPruned("no queued cell left to claim")
+        for other in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.RUNNING)):
+            if other.number == trial.number or cell_of(other) != cell:
+                continue
+            if other.state == TrialState.COMPLETE or other.number < trial.number:
+                trial.set_user_attr("yielded_to", other.number)
+                raise optuna.TrialPruned(f"cell {cell} already held by trial {other.number}")
+        algo, env_id, seed = (trial.suggest_categorical(k, grid[k + "s"]) for k in CELL_KEYS)
+        host = socket.gethostname()
+        trial.set_user_attr("worker", f"{host}:{os.getpid()}")
+        parent = runs_dir / "studies" / study.study_name
+        parent.mkdir(parents=True, exist_ok=True)
+        log_dir = Path(tempfile.mkdtemp(prefix=f"{algo}__{env_id}__{seed}__trial{trial.number}__", dir=parent))
+        trial.set_user_attr("log_dir", str(log_dir.resolve()))
+        print(f"[study {study.study_name}] trial {trial.number}: training {algo} on {env_id}, seed {seed}", flush=True)
+        t0 = time.time()
+        run_dir = train_cell((algo, env_id, seed), grid, log_dir, threads)
+        model, figures = evaluate_run(run_dir, grid["episodes"], tuple(grid["scenarios"]))
+        trial.set_user_attr("run_dir", str(run_dir.resolve()))
+        trial.set_user_attr("host", host)
+        trial.set_user_attr("model", model)
+        trial.set_user_attr("seconds", round(time.time() - t0, 1))
+        trial.set_user_attr("figures", figures)
+        ratios = [f["rmse_vs_pd"] for f in figures.values() if math.isfinite(f["rmse_vs_pd"])]
+        value = float(sum(ratios) / len(ratios)) if ratios else math.nan
+        print(f"[study {study.study_name}] trial {trial.number}: done, mean RMSE/PD {value:.3f}", flush=True)
+        objective.cells_done += 1
+        return value
+
+    objective.cells_done = 0
+    return objective
+
+
+def cell_states(study, grid: dict[str, Any]) -> tuple[set, int]:
+    """The complete cells, and the number of waiting trials."""
+    from optuna.trial import TrialState
+
+    trials = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.WAITING))
+    done = {cell_of(t) for t in trials if t.state == TrialState.COMPLETE and "figures" in t.user_attrs}
+    return done, sum(t.state == TrialState.WAITING for t in trials)
+
+
+def run_worker(study, grid: dict[str, Any], runs_dir: Path, threads: int, poll: float) -> int:
+    """Claim and do cells until every cell is complete; returns the number of cells this worker did."""
+    import optuna
+
+    objective = make_objective(study, grid, runs_dir, threads)
+    cells = set(cells_of(grid))
+    waiting_note = False
+    while True:
+        done, waiting = cell_states(study, grid)
+        if cells <= done:
+            return objective.cells_done
+        if not waiting:
+            optuna.storages.fail_stale_trials(study)  # a dead worker's cell is queued again by the retry callback
+            queue_missing_cells(study, grid)
+            done, waiting = cell_states(study, grid)
+        if waiting:
+            waiting_note = False
+            try:  # optimize: stale-trial check, atomic claim of a waiting trial, heartbeat thread, tell
+                study.optimize(objective, n_trials=1, catch=())
+            except optuna.exceptions.UpdateFinishedTrialError:
+                print("warning: this worker's trial was declared stale by another worker; moving on", file=sys.stderr)
+            continue
+        if not waiting_note:
+            print(f"[study {study.study_name}] {len(cells - done)} cell(s) running elsewhere; waiting", flush=True)
+            waiting_note = True
+        time.sleep(poll)
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Report
+
+
+def collect(study, grid: dict[str, Any]) -> dict[str, Any]:
+    """One complete record per cell (the first to complete), the duplicates discarded, the missing cells."""
+    from optuna.trial import TrialState
+
+    complete = [t for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)) if "figures" in t.user_attrs]
+    complete.sort(key=lambda t: (t.datetime_complete, t.number))
+    kept: dict[tuple, Any] = {}
+    duplicates = []
+    for t in complete:
+        cell = cell_of(t)
+        if cell in kept:
+            duplicates.append(t.number)
+        else:
+            kept[cell] = t
+    all_trials = study.get_trials(deepcopy=False)
+    stale = [t.number for t in all_trials if t.state == TrialState.FAIL]
+    yielded = [t.number for t in all_trials if t.state == TrialState.PRUNED]
+    missing = [c for c in cells_of(grid) if c not in kept]
+    return {"kept": kept, "duplicates": duplicates, "failed": stale, "yielded": yielded, "missing": missing}
+
+
+def per_seed_rows(kept: dict[tuple, Any]) -> list[dict[str, Any]]:
+    rows = []
+    for (algo, env_id, seed), t in sorted(kept.items()):
+        for scenario, fig in t.user_attrs["figures"].items():
+            rows.append(
+                {
+                    "algo": algo,
+                    "train_env": env_id,
+                    "seed": seed,
+                    "scenario": scenario,
+                    **{k: fig.get(k, math.nan) for k in FIGURES},
+                    "trial": t.number,
+                    "host": t.user_attrs.get("host", ""),
+                    "run_dir": t.user_attrs.get("run_dir", ""),
+                }
+            )
+    return rows
+
+
+def interval_estimates(scores, per_task: bool) -> tuple[float, float, tuple[float, float], tuple[float, float]]:
+    """Median and IQM of ``scores`` (runs x tasks) with 95 % stratified bootstrap intervals (rliable).
+
+    ``per_task``: one task, the median over runs; otherwise rliable's median of per-task means.
+    """
+    import numpy as np
+    from rliable import library as rly
+    from rliable import metrics
+
+    median = (lambda x: np.median(x)) if per_task else metrics.aggregate_median
+
+    def aggregate(x):
+        return np.array([median(x), metrics.aggregate_iqm(x)])
+
+    with warnings.catch_warnings():  # arch's notice about its future default generator
+        warnings.simplefilter("ignore", FutureWarning)
+        point, ci = rly.get_interval_estimates(
+            {"x": np.asarray(scores, dtype=np.float64)}, aggregate, reps=2000, random_state=np.random.RandomState(0)
+        )
+    (m, q), band = point["x"], ci["x"]
+    return float(m), float(q), (float(band[0, 0]), float(band[1, 0])), (float(band[0, 1]), float(band[1, 1]))
+
+
+def fmt_estimate(values: list[float], per_task: bool = True, scores=None) -> tuple[str, str]:
+    import numpy as np
+
+    x = np.asarray(values if scores is None else scores, dtype=np.float64)
+    if x.size == 0 or not np.all(np.isfinite(x)):
+        return "n/a", "n/a"
+    if x.ndim == 1:
+        x = x[:, None]
+    m, q, (ml, mh), (ql, qh) = interval_estimates(x, per_task)
+    return f"{m:.3f} [{ml:.3f}, {mh:.3f}]", f"{q:.3f} [{ql:.3f}, {qh:.3f}]"
+
+
+def summary_table(rows: list[dict[str, Any]]) -> str:
+    import numpy as np
+
+    out = [
+        "| algo | trained on | scenario | seeds | RMSE (mm) median [95 % CI] | RMSE (mm) IQM [95 % CI] "
+        "| RMSE / PD median [95 % CI] | RMSE / PD IQM [95 % CI] | RMSE / best classical (one tuning) IQM "
+        "| RMSE / best classical (per scenario) IQM | saturation (%) | slack (%) | failures |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    groups = sorted({(r["algo"], r["train_env"]) for r in rows})
+    for algo, env_id in groups:
+        mine = [r for r in rows if r["algo"] == algo and r["train_env"] == env_id]
+        scenarios = list(dict.fromkeys(r["scenario"] for r in mine))
+        for scen in scenarios:
+            sel = [r for r in mine if r["scenario"] == scen]
+            rmse_med, rmse_iqm = fmt_estimate([r["rmse_mm"] for r in sel])
+            pd_med, pd_iqm = fmt_estimate([r["rmse_vs_pd"] for r in sel])
+            one = fmt_estimate([r["rmse_vs_best_one"] for r in sel])[1]
+            oracle = fmt_estimate([r["rmse_vs_best_oracle"] for r in sel])[1]
+            sat = np.mean([r["saturation_pct"] for r in sel])
+            slack = np.mean([r["slack_pct"] for r in sel])
+            fails = f"{sum(r['failures'] for r in sel)}/{sum(r['episodes'] for r in sel)}"
+            out.append(
+                f"| {algo} | {env_id} | {scen} | {len(sel)} | {rmse_med} | {rmse_iqm} | {pd_med} | {pd_iqm} "
+                f"| {one} | {oracle} | {sat:.2f} | {slack:.2f} | {fails} |"
+            )
+        seeds = sorted({r["seed"] for r in mine})
+        if len(scenarios) > 1:
+            scores = [[next(r["rmse_vs_pd"] for r in mine if r["seed"] == s and r["scenario"] == c) for c in scenarios]
+                      for s in seeds]  # fmt: skip
+            pd_med, pd_iqm = fmt_estimate([], per_task=False, scores=scores)
+            out.append(
+                f"| {algo} | {env_id} | all ({len(scenarios)}) | {len(seeds)} | | | {pd_med} | {pd_iqm} | | | | | |"
+            )
+    return "\n".join(out) + "\n"
+
+
+def spread_plot(rows: list[dict[str, Any]], path: Path) -> None:
+    """RMSE / PD of every seed, per scenario and (algo, training env)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from agents.benchmark import atomic_write
+
+    scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
+    groups = sorted({(r["algo"], r["train_env"]) for r in rows})
+    fig, ax = plt.subplots(figsize=(max(6, 2.2 * len(scenarios)), 3.8))
+    width = 0.8 / max(len(groups), 1)
+    for j, (algo, env_id) in enumerate(groups):
+        for i, scen in enumerate(scenarios):
+            vals = [r["rmse_vs_pd"] for r in rows if (r["algo"], r["train_env"], r["scenario"]) == (algo, env_id, scen)]
+            x = i + j * width + np.linspace(-0.25, 0.25, len(vals)) * width if len(vals) > 1 else [i + j * width]
+            ax.scatter(x, vals, s=14, color=f"C{j}", label=f"{algo} ({env_id})" if i == 0 else None)
+            if vals:
+                ax.hlines(np.median(vals), i + j * width - 0.4 * width, i + j * width + 0.4 * width, color=f"C{j}")
+    ax.axhline(1.0, color="k", lw=0.8, ls="--")
+    ax.set_xticks(np.arange(len(scenarios)) + 0.4 - width / 2, scenarios, fontsize=8)
+    ax.set(ylabel="RMSE / PD (per seed; line: median)", title="Per-seed spread (below 1: better than PD)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write(path, buf.getvalue())
+
+
+def learning_curves(kept: dict[tuple, Any], path: Path) -> str:
+    """Learning curves over seeds (``agents.plot``); a line for study.md saying what was drawn."""
+    runs: dict[str, list[Path]] = {}
+    absent = 0
+    for (algo, env_id, _), t in sorted(kept.items()):
+        run = Path(t.user_attrs.get("run_dir", ""))
+        if run.is_dir():
+            runs.setdefault(f"{algo} ({env_id})", []).append(run)
+        else:
+            absent += 1
+    if not runs:
+        return "Learning curves: no run folder of this study is on this machine."
+    try:
+        from agents.plot import plot_learning_curves
+
+        written = plot_learning_curves(runs, path)
+    except Exception as exc:  # noqa: BLE001 - the figures above stand without the curves
+        print(f"warning: learning curves not drawn: {exc}", file=sys.stderr)
+        return f"Learning curves: not drawn ({type(exc).__name__}: {exc})."
+    note = f" ({absent} run folder(s) are on other machines)" if absent else ""
+    return f"Learning curves over seeds (band over seeds): ![curves]({Path(written).name}){note}"
+
+
+def write_report(study, grid: dict[str, Any], storage_label: str, out: Path) -> dict[str, Any]:
+    from agents.benchmark import atomic_write
+
+    info = collect(study, grid)
+    rows = per_seed_rows(info["kept"])
+    buf = io.StringIO()
+    fields = ["algo", "train_env", "seed", "scenario", *FIGURES, "trial", "host", "run_dir"]
+    writer = csv.DictWriter(buf, fieldnames=fields)
+    writer.writeheader()
+    writer.writerows(rows)
+    atomic_write(out / "per_seed.csv", buf.getvalue())
+    n_cells = len(cells_of(grid))
+    lines = [
+        f"# Study `{study.study_name}`",
+        "",
+        f"Storage `{storage_label}`. Grid: algos {grid['algos']}, training envs {grid['envs']}, seeds {grid['seeds']}, "
+        f"timesteps {grid['timesteps'] or 'from the config'}, overrides {grid['sets'] or 'none'}; evaluation: "
+        f"{grid['episodes']} episode(s) per scenario on the benchmark's seeds, scenarios {grid['scenarios']}.",
+        "",
+        f"Cells: {len(info['kept'])}/{n_cells} complete, one record each; duplicates discarded: "
+        f"{len(info['duplicates'])}{' (trials ' + str(info['duplicates']) + ')' if info['duplicates'] else ''}; "
+        f"failed trials (stale or crashed, redone): {len(info['failed'])}; "
+        f"claims that yielded to an earlier one: {len(info['yielded'])}.",
+    ]
+    if info["missing"]:
+        lines.append(f"Missing cells: {', '.join('/'.join(map(str, c)) for c in info['missing'])}.")
+    lines += [
+        "",
+        "Per algo, training env and evaluation scenario: median and interquartile mean (IQM) over seeds with "
+        "95 % stratified bootstrap intervals (rliable, 2000 resamples); 'all' aggregates RMSE / PD over the "
+        "scenarios (median of per-scenario means, IQM over all). Saturation and slack: means over seeds.",
+        "",
+    ]
+    if rows:
+        lines.append(summary_table(rows))
+        spread_plot(rows, out / "spread.png")
+        lines += ["![per-seed spread](spread.png)", "", learning_curves(info["kept"], out / "learning_curves.png")]
+    lines.append("")
+    atomic_write(out / "study.md", "\n".join(lines))
+    counts = {k: v for k, v in info.items() if k != "kept"}
+    atomic_write(out / "study.json", json.dumps({"grid": grid, "rows": rows, **counts}, indent=1))
+    return info
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Command line
+
+
+def validate(args: argparse.Namespace) -> dict[str, Any]:
+    """The grid of ``run``'s arguments; :class:`StudyError` on any bad value."""
+    import gymnasium as gym
+
+    import cprd_gym  # noqa: F401 - registers the env ids
+    from agents.algos import ALGOS
+    from agents.benchmark import SCENARIO_IDS
+
+    for algo in args.algo:
+        if algo not in ALGOS:
+            raise StudyError(f"--algo {algo!r}: valid: {sorted(ALGOS)}")
+    valid_envs = sorted(k for k in gym.registry if k.startswith("CPRD"))
+    for env_id in args.env:
+        if env_id not in valid_envs:
+            raise StudyError(f"--env {env_id!r}: valid: {valid_envs}")
+    for scen in args.scenario or ():
+        if scen not in SCENARIO_IDS:
+            raise StudyError(f"--scenario {scen!r}: valid: {list(SCENARIO_IDS)}")
+    if args.timesteps is not None and args.timesteps < 1:
+        raise StudyError(f"--timesteps {args.timesteps}: must be >= 1")
+    if args.episodes < 1:
+        raise StudyError(f"--episodes {args.episodes}: must be >= 1")
+    if args.heartbeat < 1:
+        raise StudyError(f"--heartbeat {args.heartbeat}: must be >= 1 (seconds)")
+    for item in args.set:
+        if "=" not in item:
+            raise StudyError(f"--set {item!r}: expected KEY=VALUE")
+    return {
+        "algos": list(dict.fromkeys(args.algo)),
+        "envs": list(dict.fromkeys(args.env)),
+        "seeds": parse_seeds(args.seeds),
+        "timesteps": args.timesteps,
+        "episodes": args.episodes,
+        "scenarios": list(args.scenario or SCENARIO_IDS),
+        "sets": list(args.set),
+    }
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="python -m agents.study", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="work on a study's cells until none is left")
+    run.add_argument("--study", required=True, help="study name")
+    run.add_argument("--algo", nargs="+", required=True, help="algorithm(s)")
+    run.add_argument("--env", nargs="+", default=["CPRD-v0"], help="training env id(s) (default CPRD-v0)")
+    run.add_argument("--seeds", default="0-4", help="training seeds: 0-4, 0,2,5 (default 0-4)")
+    run.add_argument("--timesteps", type=int, default=None, help="env steps per cell (default: the config's)")
+    run.add_argument("--episodes", type=int, default=10, help="evaluation episodes per scenario (default 10)")
+    run.add_argument("--scenario", nargs="+", default=None, help="evaluation scenarios (default: all)")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override for train.py")
+    run.add_argument("--storage", default=DEFAULT_STORAGE, help=f"Optuna RDB URL (default {DEFAULT_STORAGE})")
+    run.add_argument("--runs-dir", type=Path, default=Path("runs"), help="parent of run folders (default runs)")
+    run.add_argument("--threads", type=int, default=1, help="torch threads per worker (default 1)")
+    run.add_argument("--heartbeat", type=int, default=30, help="heartbeat period [s]; stale after 3x (default 30)")
+    rep = sub.add_parser("report", help="write study.md, per_seed.csv and plots")
+    rep.add_argument("--study", required=True, help="study name")
+    rep.add_argument("--storage", default=DEFAULT_STORAGE, help=f"Optuna RDB URL (default {DEFAULT_STORAGE})")
+    rep.add_argument("--out", type=Path, required=True, help="output folder")
+    return p.parse_args(argv)
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    import optuna
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    try:
+        if args.command == "run":
+            grid = validate(args)
+            storage = open_storage(args.storage, heartbeat=args.heartbeat)
+            study, grid = load_grid_study(storage, args.study, grid)
+        else:
+            storage = open_storage(args.storage)
+            study, grid = load_grid_study(storage, args.study, None)
+    except StudyError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    if args.command == "run":
+        t0 = time.time()
+        did = run_worker(study, grid, args.runs_dir, args.threads, poll=min(5.0, float(args.heartbeat)))
+        print(f"[study {args.study}] no cell left: this worker did {did} cell(s) in {time.time() - t0:.0f} s")
+        return 0
+    info = write_report(study, grid, masked(args.storage), args.out)
+    print(
+        f"wrote {args.out / 'study.md'}: {len(info['kept'])}/{len(cells_of(grid))} cells, "
+        f"{len(info['duplicates'])} duplicate(s) discarded"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
