@@ -1,0 +1,222 @@
+"""agents.study on SQLite and on a real PostgreSQL server (two workers, one killed), and agents.tune.
+
+The PostgreSQL test starts its own server (initdb + pg_ctl as the ``postgres`` system user, on
+127.0.0.1 and a free port, in a temporary folder) and stops it at the end. Without PostgreSQL it
+fails, saying how to install it.
+"""
+
+from __future__ import annotations
+
+import csv
+import glob
+import os
+import shlex
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from agents import study
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = ["--set", "buffer_size=2000", "--set", "batch_size=32", "--set", "eval_episodes=1", "--set", "n_envs=2"]
+GRID = ["--algo", "sac", "--env", "CPRD-Paper1-v0", "--seeds", "0-2", "--timesteps", "200", "--episodes", "1",
+        "--scenario", "CPRD-Paper1-v0", *SMALL]  # fmt: skip
+FIGURE_COLUMNS = ["algo", "train_env", "seed", "scenario", *study.FIGURES]
+INSTALL_HINT = (
+    "PostgreSQL 15 is needed for this test (initdb and pg_ctl under /usr/lib/postgresql/<version>/bin): "
+    "install it with `apt-get update && apt-get install -y postgresql` (.ci/run does this)"
+)
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "agents.study", *args], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
+
+
+def figures(csv_path: Path) -> list[dict[str, str]]:
+    with open(csv_path) as f:
+        return [{k: row[k] for k in FIGURE_COLUMNS} for row in csv.DictReader(f)]
+
+
+def table_lines(md_path: Path) -> list[str]:
+    return [line for line in md_path.read_text().splitlines() if line.startswith("|")]
+
+
+def load(storage_url: str, name: str):
+    storage = study.open_storage(storage_url)
+    return study.load_grid_study(storage, name, None)
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# PostgreSQL server
+
+
+def postgres_bindir() -> Path | None:
+    found = sorted(glob.glob("/usr/lib/postgresql/*/bin/initdb"), key=lambda p: int(Path(p).parts[-3]))
+    if found:
+        return Path(found[-1]).parent
+    initdb = shutil.which("initdb")
+    return Path(initdb).parent if initdb else None
+
+
+def as_postgres(cmd: list[str]) -> list[str]:
+    """The server refuses to run as root: run as the ``postgres`` system user when we are root."""
+    if os.geteuid() != 0:
+        return cmd
+    if shutil.which("runuser"):
+        return ["runuser", "-u", "postgres", "--", *cmd]
+    return ["su", "postgres", "-c", shlex.join(cmd)]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def postgres_url():
+    bindir = postgres_bindir()
+    if bindir is None:
+        pytest.fail(INSTALL_HINT)
+    root = Path(tempfile.mkdtemp(prefix="cprd-pg-"))
+    data = root / "data"
+    if os.geteuid() == 0:
+        shutil.chown(root, "postgres", "postgres")
+    port = free_port()
+
+    def pg(*cmd: str) -> None:
+        subprocess.run(as_postgres([str(bindir / cmd[0]), *cmd[1:]]), check=True, capture_output=True, timeout=120)
+
+    pg("initdb", "-D", str(data), "-A", "trust", "-U", "postgres", "--no-sync")
+    opts = f"-c listen_addresses=127.0.0.1 -p {port} -k {root} -c fsync=off"
+    pg("pg_ctl", "-D", str(data), "-l", str(root / "server.log"), "-w", "-o", opts, "start")
+    try:
+        pg("createdb", "-h", "127.0.0.1", "-p", str(port), "-U", "postgres", "cprd_study")
+        yield f"postgresql://postgres@127.0.0.1:{port}/cprd_study"
+    finally:
+        subprocess.run(as_postgres([str(bindir / "pg_ctl"), "-D", str(data), "-m", "immediate", "stop"]),
+                       capture_output=True, timeout=60)  # fmt: skip
+        shutil.rmtree(root, ignore_errors=True)
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# SQLite: the single-worker reference
+
+
+@pytest.fixture(scope="module")
+def sqlite_study(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("sqlite")
+    url = f"sqlite:///{tmp / 'studies.db'}"
+    done = run_cli("run", "--study", "grid", *GRID, "--storage", url, "--runs-dir", str(tmp / "runs"))
+    assert done.returncode == 0, done.stderr
+    rep = run_cli("report", "--study", "grid", "--storage", url, "--out", str(tmp / "report"))
+    assert rep.returncode == 0, rep.stderr
+    return url, tmp
+
+
+def test_sqlite_grid_one_record_per_cell_and_report(sqlite_study):
+    url, tmp = sqlite_study
+    st, grid = load(url, "grid")
+    info = study.collect(st, grid)
+    assert sorted(info["kept"]) == [("sac", "CPRD-Paper1-v0", s) for s in (0, 1, 2)]
+    assert info["duplicates"] == [] and info["missing"] == []
+    for t in info["kept"].values():
+        run_dir = Path(t.user_attrs["run_dir"])
+        assert (run_dir / "config.yaml").is_file() and (run_dir / t.user_attrs["model"]).is_file()
+        fig = t.user_attrs["figures"]["CPRD-Paper1-v0"]
+        assert fig["rmse_mm"] > 0 and fig["episodes"] == 1 and 0 < fig["rmse_vs_pd"] < 10
+        config = yaml.safe_load((run_dir / "config.yaml").read_text())
+        assert config["eval_freq"] == 200 and config["learning_starts"] == 100  # scaled to the 200-step budget
+        assert (run_dir / "eval").is_dir()  # the scaled evaluation period evaluated at least once
+    md = (tmp / "report" / "study.md").read_text()
+    assert "| sac | CPRD-Paper1-v0 | CPRD-Paper1-v0 | 3 |" in md and "duplicates discarded: 0" in md
+    assert len(figures(tmp / "report" / "per_seed.csv")) == 3
+    assert (tmp / "report" / "spread.png").stat().st_size > 1000
+    # A second worker on a finished study returns at once, training nothing.
+    again = run_cli("run", "--study", "grid", *GRID, "--storage", url, "--runs-dir", str(tmp / "runs"))
+    assert again.returncode == 0 and "did 0 cell(s)" in again.stdout
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (["--seeds", "3-1"], "--seeds '3-1'"),
+        (["--seeds", "x"], "--seeds 'x'"),
+        (["--seeds", "0-3"], "exists with another grid"),
+        (["--storage", "postgresql://nobody@127.0.0.1:1/none"], "--storage"),
+        (["--algo", "nope"], "--algo 'nope'"),
+    ],
+)
+def test_bad_input_is_one_line_exit_2_before_training(sqlite_study, tmp_path, capsys, change, message):
+    url, _ = sqlite_study
+    args = ["run", "--study", "grid", *GRID, "--storage", url, "--runs-dir", str(tmp_path / "runs"), *change]
+    assert study.main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and message in err[0]
+    assert not (tmp_path / "runs").exists()
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# PostgreSQL: two workers at once, one killed in a cell
+
+
+def wait_for_training(url: str, pid: int, timeout: float = 120) -> int:
+    """The trial number of a cell that worker ``pid`` is training (its run folder exists)."""
+    from optuna.trial import TrialState
+
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        try:
+            st, _ = load(url, "grid")
+        except study.StudyError:
+            st = None
+        for t in st.get_trials(deepcopy=False, states=(TrialState.RUNNING,)) if st else ():
+            log_dir = t.user_attrs.get("log_dir")
+            if t.user_attrs.get("worker", "").endswith(f":{pid}") and log_dir and glob.glob(f"{log_dir}/*/config.yaml"):
+                return t.number
+        time.sleep(0.2)
+    raise AssertionError(f"worker {pid} never started training a cell")
+
+
+def test_postgres_two_workers_one_killed_match_sqlite(postgres_url, sqlite_study, tmp_path):
+    _, sqlite_tmp = sqlite_study
+    cmd = [sys.executable, "-m", "agents.study", "run", "--study", "grid", *GRID, "--storage", postgres_url,
+           "--runs-dir", str(tmp_path / "runs"), "--heartbeat", "2"]  # fmt: skip
+    victim = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    survivor = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        killed_trial = wait_for_training(postgres_url, victim.pid)
+        victim.send_signal(signal.SIGKILL)
+        victim.wait(timeout=30)
+        out, _ = survivor.communicate(timeout=240)
+    finally:
+        for p in (victim, survivor):
+            if p.poll() is None:
+                p.kill()
+    assert survivor.returncode == 0, out
+    st, grid = load(postgres_url, "grid")
+    info = study.collect(st, grid)
+    assert sorted(info["kept"]) == [("sac", "CPRD-Paper1-v0", s) for s in (0, 1, 2)] and info["missing"] == []
+    trials = {t.number: t for t in st.get_trials(deepcopy=False)}
+    assert trials[killed_trial].state.name == "FAIL"  # detected stale through its heartbeat
+    killed_cell = study.cell_of(trials[killed_trial])
+    redo = info["kept"][killed_cell]
+    assert redo.number > killed_trial and killed_trial in redo.system_attrs.get("retry_history", [])
+    assert redo.user_attrs["run_dir"] != trials[killed_trial].user_attrs.get("run_dir")  # from scratch
+    report = tmp_path / "report"
+    rep = run_cli("report", "--study", "grid", "--storage", postgres_url, "--out", str(report))
+    assert rep.returncode == 0, rep.stderr
+    # Deterministic training (same seed, one thread): the same figures as the single-worker SQLite run.
+    assert figures(report / "per_seed.csv") == figures(sqlite_tmp / "report" / "per_seed.csv")
+    assert table_lines(report / "study.md") == table_lines(sqlite_tmp / "report" / "study.md")
+    assert f"duplicates discarded: {len(info['duplicates'])}" in (report / "study.md").read_text()
