@@ -107,9 +107,10 @@ def masked(url: str) -> str:
         return url
 
 
-def open_storage(url: str, heartbeat: int | None = None, grace: int | None = None):
-    """An Optuna ``RDBStorage`` on ``url`` (tables created if needed), with heartbeats and stale-trial
-    retry when ``heartbeat`` is given; :class:`StudyError` if it cannot be reached."""
+def open_storage(url: str, heartbeat: int | None = None, grace: int | None = None, retry: bool = True):
+    """An Optuna ``RDBStorage`` on ``url`` (tables created if needed), with heartbeats when ``heartbeat``
+    is given (and then, with ``retry``, a stale trial queued again); :class:`StudyError` if it cannot be
+    reached."""
     import optuna
 
     url = storage_url(url)
@@ -121,11 +122,9 @@ def open_storage(url: str, heartbeat: int | None = None, grace: int | None = Non
         engine_kwargs["connect_args"] = {"connect_timeout": 10}
     hb: dict[str, Any] = {}
     if heartbeat is not None:
-        hb = {
-            "heartbeat_interval": heartbeat,
-            "grace_period": grace or 3 * heartbeat,
-            "heartbeat_stale_trial_callback": optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY),
-        }
+        hb = {"heartbeat_interval": heartbeat, "grace_period": grace or 3 * heartbeat}
+        if retry:
+            hb["heartbeat_stale_trial_callback"] = optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY)
     try:
         return optuna.storages.RDBStorage(url, engine_kwargs=engine_kwargs, **hb)
     except Exception as exc:  # noqa: BLE001 - any driver error means: not usable
@@ -144,8 +143,8 @@ def load_grid_study(storage, name: str, grid: dict[str, Any] | None):
             raise StudyError(f"--study {name!r}: no such study in this storage") from None
     else:
         study = optuna.create_study(study_name=name, storage=storage, load_if_exists=True, direction="minimize")
-        if GRID_ATTR not in study.user_attrs:
-            study.set_user_attr(GRID_ATTR, grid)
+        if GRID_ATTR not in study.user_attrs and not (study.user_attrs or study.get_trials(deepcopy=False)):
+            study.set_user_attr(GRID_ATTR, grid)  # a new study (a study made by another tool is left alone)
     stored = optuna.load_study(study_name=name, storage=storage).user_attrs.get(GRID_ATTR)
     if stored is None:
         raise StudyError(f"--study {name!r} exists but is not a study grid (made by another tool, e.g. agents.tune)")

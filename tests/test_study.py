@@ -220,3 +220,64 @@ def test_postgres_two_workers_one_killed_match_sqlite(postgres_url, sqlite_study
     assert figures(report / "per_seed.csv") == figures(sqlite_tmp / "report" / "per_seed.csv")
     assert table_lines(report / "study.md") == table_lines(sqlite_tmp / "report" / "study.md")
     assert f"duplicates discarded: {len(info['duplicates'])}" in (report / "study.md").read_text()
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# agents.tune
+
+
+def test_tune_writes_a_config_that_train_takes_unchanged(tmp_path, capsys):
+    import optuna
+
+    import train
+    from agents import tune
+
+    url = f"sqlite:///{tmp_path / 'tune.db'}"
+    best = tmp_path / "best.yaml"
+    args = ["--study", "t", "--algo", "sac", "--env", "CPRD-Paper1-v0", "--trials", "2", "--timesteps", "200",
+            "--episodes", "1", "--evaluations", "2", "--storage", url, "--out", str(best),
+            "--set", "buffer_size=2000", "--set", "n_envs=2"]  # fmt: skip
+    assert tune.main(args) == 0
+    st = optuna.load_study(study_name="t", storage=url)
+    assert len(st.trials) == 2 and all(len(t.intermediate_values) == 2 for t in st.trials)  # the pruner's input
+    chosen = yaml.safe_load(best.read_text())["default"]
+    assert chosen == st.best_trial.user_attrs["config"]
+    assert chosen["env_kwargs"]["action_mode"] == st.best_trial.params["action_mode"]
+    assert chosen["learning_rate"] == st.best_trial.params["learning_rate"] and chosen["n_timesteps"] == 200
+    runs = tmp_path / "runs"
+    argv = ["--algo", "sac", "--config", str(best), "--env", "CPRD-Paper1-v0", "--log-dir", str(runs), "--threads", "1",
+            "--no-progress", "--no-benchmark"]  # fmt: skip
+    assert train.main(argv) == 0
+    (run_dir,) = runs.iterdir()
+    resolved = yaml.safe_load((run_dir / "config.yaml").read_text())
+    assert resolved["learning_rate"] == chosen["learning_rate"] and resolved["n_timesteps"] == 200
+    # Other settings under the same name, or a grid run on a tuning study: one line, exit 2.
+    capsys.readouterr()
+    assert tune.main([*args, "--seed", "1"]) == 2
+    assert "exists with other settings (seed)" in capsys.readouterr().err
+    assert study.main(["run", "--study", "t", "--algo", "sac", "--seeds", "0", "--storage", url]) == 2
+    assert "is not a study grid" in capsys.readouterr().err
+
+
+def test_tune_callback_stops_a_pruned_trial():
+    import optuna
+
+    from agents import tune
+
+    class AlwaysPrune:
+        def __init__(self) -> None:
+            self.reports = []
+
+        def report(self, value, step):
+            self.reports.append((step, value))
+
+        def should_prune(self):
+            return True
+
+    trial = AlwaysPrune()
+    train = study.import_train()
+    config = {**train.load_config("sac", "CPRD-Paper1-v0", None, []), "n_timesteps": 400, "n_envs": 2,
+              "learning_starts": 50, "buffer_size": 1000, "batch_size": 32}  # fmt: skip
+    with pytest.raises(optuna.TrialPruned):
+        tune.train_trial(trial, config, "sac", "CPRD-Paper1-v0", 0, lambda model, kw: 1.0, n_reports=4)
+    assert trial.reports == [(100, 1.0)]  # stopped at the first report, a quarter of the way

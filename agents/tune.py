@@ -1,0 +1,329 @@
+"""Hyperparameter search with Optuna: ``python -m agents.tune --study NAME --algo sac --env CPRD-v0 --trials N
+[--timesteps N] [--storage URL] --out best.yaml``.
+
+TPE samples a configuration from the algorithm's search space (:data:`SEARCH_SPACES`), applied over the
+algorithm's config (``configs/<algo>.yaml``, its ``default`` entry updated by the env's entry and
+``--set``); the agent trains as ``train.py`` would (same env, model construction and seed), and an SB3
+callback evaluates it every ``--timesteps / --evaluations`` steps and reports to the trial, so that the
+median pruner stops a trial that is worse than the median of earlier trials at the same step.
+
+Objective (minimised): the mean over ``--episodes`` evaluation episodes of the agent's RMSE divided by
+PD's RMSE on the same episode, at the trial's last evaluation (at the end of training, as rl-zoo3 does:
+an early evaluation of a zero-initialised residual equals PD and would hide a configuration that
+diverges). The tuning episodes use seeds ``2_000_000 + i``: disjoint from the benchmark's
+(``1_000_000 + i``), from training (``seed + i``) and from ``train.py``'s evaluation callback
+(``500_000 + seed``), so a tuned configuration is never selected on the episodes it is reported on.
+
+The storage works as in :mod:`agents.study` (SQLite by default, PostgreSQL for several machines; every
+worker is the same command; a worker killed in a trial leaves it failed by Optuna's heartbeat).
+``--trials`` is the total of finished (complete or pruned) trials of the study over all workers. Give
+each worker its own ``--sampler-seed`` so that their first random samples differ.
+
+``--out`` gets the best trial's full configuration as ``default:`` (including its ``n_timesteps``),
+which ``python train.py --algo ALGO --config best.yaml`` takes unchanged.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import warnings
+from pathlib import Path
+from typing import Any
+
+from agents.study import DEFAULT_STORAGE, StudyError, import_train, masked, open_storage
+
+TUNE_SEED0 = 2_000_000
+TUNE_ATTR = "cprd_tune"
+NET_ARCHS = {"64-64": [64, 64], "256-256": [256, 256], "400-300": [400, 300]}
+
+
+def env_space(trial) -> dict[str, Any]:
+    """The env formulation keys the project found to matter (README, "What mattered")."""
+    return {
+        "env_kwargs.action_mode": trial.suggest_categorical("action_mode", ["integral", "cartesian", "setpoint"]),
+        "env_kwargs.agent_period": trial.suggest_categorical("agent_period", [0.01, 0.02, 0.05]),
+        "env_kwargs.observe": trial.suggest_categorical("observe", ["errors", "full"]),
+    }
+
+
+def sac_space(trial) -> dict[str, Any]:
+    return {
+        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 1e-3, log=True),
+        "batch_size": trial.suggest_categorical("batch_size", [64, 128, 256]),
+        "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99]),
+        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02]),
+        "gradient_steps": trial.suggest_categorical("gradient_steps", [1, 2]),
+        "initial_log_std": trial.suggest_float("initial_log_std", -4.0, -1.0),
+        "policy_kwargs.net_arch": NET_ARCHS[trial.suggest_categorical("net_arch", sorted(NET_ARCHS))],
+        **env_space(trial),
+    }
+
+
+def td3_space(trial) -> dict[str, Any]:
+    return {
+        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 1e-3, log=True),
+        "batch_size": trial.suggest_categorical("batch_size", [64, 128, 256]),
+        "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99]),
+        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02]),
+        "gradient_steps": trial.suggest_categorical("gradient_steps", [1, 2]),
+        "action_noise": {"type": "normal", "sigma": trial.suggest_float("noise_sigma", 0.005, 0.1, log=True)},
+        "policy_kwargs.net_arch": NET_ARCHS[trial.suggest_categorical("net_arch", sorted(NET_ARCHS))],
+        **env_space(trial),
+    }
+
+
+def ppo_space(trial) -> dict[str, Any]:
+    return {
+        "learning_rate": trial.suggest_float("learning_rate", 5e-5, 1e-3, log=True),
+        "n_steps": trial.suggest_categorical("n_steps", [64, 128, 256]),
+        "batch_size": trial.suggest_categorical("batch_size", [256, 512]),
+        "n_epochs": trial.suggest_categorical("n_epochs", [5, 10]),
+        "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99]),
+        "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
+        "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
+        "policy_kwargs.log_std_init": trial.suggest_float("log_std_init", -3.0, -0.5),
+        "policy_kwargs.net_arch": NET_ARCHS[trial.suggest_categorical("net_arch", sorted(NET_ARCHS))],
+        **env_space(trial),
+    }
+
+
+# Per algorithm: trial -> {dotted config key: value}. Keys with a dot go into nested mappings
+# (``env_kwargs.action_mode`` -> ``env_kwargs: {action_mode: ...}``).
+SEARCH_SPACES = {"sac": sac_space, "td3": td3_space, "ppo": ppo_space}
+
+
+def apply(config: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
+    out = {k: (dict(v) if isinstance(v, dict) else v) for k, v in config.items()}
+    for key, value in values.items():
+        target = out
+        *parents, leaf = key.split(".")
+        for part in parents:
+            target = target.setdefault(part, {})
+        target[leaf] = value
+    return out
+
+
+def trial_config(trial, base: dict[str, Any], algo: str, timesteps: int | None) -> dict[str, Any]:
+    config = apply(base, SEARCH_SPACES[algo](trial))
+    if timesteps is not None:
+        config["n_timesteps"] = timesteps
+        config["eval_freq"] = min(int(config.get("eval_freq", 10_000)), timesteps)
+        if "learning_starts" in config:
+            config["learning_starts"] = min(int(config["learning_starts"]), max(1, timesteps // 2))
+    config.setdefault("n_envs", 8)
+    config.setdefault("n_timesteps", 100_000)
+    return config
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Training and evaluation of a trial
+
+
+class TuningEvaluation:
+    """RMSE / PD of a model on the tuning episodes (seeds ``TUNE_SEED0 + i``); PD's RMSE computed once."""
+
+    def __init__(self, env_id: str, episodes: int) -> None:
+        from agents.benchmark import default_controllers, run_episode
+
+        self.env_id = env_id
+        self.seeds = [TUNE_SEED0 + i for i in range(episodes)]
+        pd = default_controllers()[0]
+        self.pd_rmse = [run_episode(env_id, pd, s)["rmse_mm"] for s in self.seeds]
+
+    def __call__(self, model, env_kwargs: dict[str, Any]) -> float:
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        from agents.benchmark import Controller, run_episode
+
+        ctrl = Controller("tuned", model, dict(env_kwargs))
+        env = model.get_env()
+        if isinstance(env, VecNormalize):
+            ctrl.obs_mean, ctrl.obs_var, ctrl.clip_obs = env.obs_rms.mean, env.obs_rms.var, env.clip_obs
+        rmse = [run_episode(self.env_id, ctrl, s)["rmse_mm"] for s in self.seeds]
+        ratios = [a / b for a, b in zip(rmse, self.pd_rmse, strict=True)]
+        return float(sum(ratios) / len(ratios))
+
+
+def report_callback(trial, evaluate, env_kwargs: dict[str, Any], every: int):
+    """An SB3 callback: every ``every`` env steps, evaluate and report to the trial; stop when pruned."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class ReportToTrial(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.last = 0
+            self.values: list[float] = []
+            self.pruned = False
+
+        def report(self) -> None:
+            self.last = self.num_timesteps
+            value = evaluate(self.model, env_kwargs)
+            self.values.append(value)
+            trial.report(value, self.num_timesteps)
+            self.pruned = trial.should_prune()
+
+        def _on_step(self) -> bool:
+            if self.num_timesteps - self.last >= every:
+                self.report()
+            return not self.pruned
+
+        def _on_training_end(self) -> None:
+            if not self.pruned and self.num_timesteps > self.last:
+                self.report()
+
+    return ReportToTrial()
+
+
+def train_trial(trial, config: dict[str, Any], algo: str, env_id: str, seed: int, evaluate, n_reports: int) -> float:
+    """Train like ``train.py`` (same env, model construction and seed); the value of the last evaluation."""
+    import optuna
+    from stable_baselines3.common.utils import set_random_seed
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from agents.algos import make_model
+    from cprd_gym.sb3 import CPRDSB3VecEnv
+
+    train = import_train()
+    set_random_seed(seed)
+    env_kwargs = dict(config.get("env_kwargs") or {})
+    env = VecMonitor(CPRDSB3VecEnv(env_id, int(config["n_envs"]), seed=seed, **env_kwargs))
+    if config.get("normalize"):
+        env = VecNormalize(env, norm_reward=False, clip_obs=10.0)
+    hyper = {k: v for k, v in config.items() if k not in train.RUN_KEYS}
+    model = make_model(algo, env, hyper, seed=seed, device="cpu", verbose=0)
+    every = max(int(config["n_envs"]), int(config["n_timesteps"]) // n_reports)
+    callback = report_callback(trial, evaluate, env_kwargs, every)
+    model.learn(total_timesteps=int(config["n_timesteps"]), callback=callback)
+    if callback.pruned:
+        raise optuna.TrialPruned(f"pruned at {callback.last} steps")
+    return callback.values[-1]
+
+
+# ---------------------------------------------------------------------------------------------------------------------
+# Command line
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(prog="python -m agents.tune", description=__doc__.split("\n")[0])
+    p.add_argument("--study", required=True, help="study name")
+    p.add_argument("--algo", required=True, help=f"one of {sorted(SEARCH_SPACES)}")
+    p.add_argument("--env", default="CPRD-v0", help="training env id (default CPRD-v0)")
+    p.add_argument("--trials", type=int, required=True, help="finished trials of the study over all workers")
+    p.add_argument("--timesteps", type=int, default=None, help="env steps per trial (default: the config's)")
+    p.add_argument("--episodes", type=int, default=5, help="tuning episodes per evaluation (default 5)")
+    p.add_argument("--evaluations", type=int, default=5, help="evaluations (pruning points) per trial (default 5)")
+    p.add_argument("--seed", type=int, default=0, help="training seed of every trial (default 0)")
+    p.add_argument("--sampler-seed", type=int, default=0, help="TPE's seed; one per worker (default 0)")
+    p.add_argument("--config", type=Path, default=None, help="base config (default configs/<algo>.yaml)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a base config key")
+    p.add_argument("--storage", default=DEFAULT_STORAGE, help=f"Optuna RDB URL (default {DEFAULT_STORAGE})")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    p.add_argument("--heartbeat", type=int, default=30, help="heartbeat period [s]; stale after 3x (default 30)")
+    p.add_argument("--out", type=Path, required=True, help="YAML file for the best configuration")
+    return p.parse_args(argv)
+
+
+def validate(args: argparse.Namespace) -> dict[str, Any]:
+    """The base config; :class:`StudyError` on any bad value."""
+    import gymnasium as gym
+
+    import cprd_gym  # noqa: F401 - registers the env ids
+
+    if args.algo not in SEARCH_SPACES:
+        raise StudyError(f"--algo {args.algo!r}: valid: {sorted(SEARCH_SPACES)}")
+    valid_envs = sorted(k for k in gym.registry if k.startswith("CPRD"))
+    if args.env not in valid_envs:
+        raise StudyError(f"--env {args.env!r}: valid: {valid_envs}")
+    for name in ("trials", "episodes", "evaluations", "heartbeat"):
+        if getattr(args, name) < 1:
+            raise StudyError(f"--{name} {getattr(args, name)}: must be >= 1")
+    if args.timesteps is not None and args.timesteps < 1:
+        raise StudyError(f"--timesteps {args.timesteps}: must be >= 1")
+    if not args.out.parent.is_dir():
+        raise StudyError(f"--out {args.out}: folder {args.out.parent} does not exist")
+    try:
+        return import_train().load_config(args.algo, args.env, args.config, args.set)
+    except ValueError as exc:
+        raise StudyError(str(exc)) from None
+
+
+def load_tune_study(storage, args: argparse.Namespace, base: dict[str, Any]):
+    import optuna
+
+    identity = {"algo": args.algo, "env": args.env, "timesteps": args.timesteps, "seed": args.seed,
+                "episodes": args.episodes, "base": base}  # fmt: skip
+    sampler = optuna.samplers.TPESampler(seed=args.sampler_seed)
+    pruner = optuna.pruners.MedianPruner(n_startup_trials=3, n_warmup_steps=0)
+    study = optuna.create_study(
+        study_name=args.study, storage=storage, load_if_exists=True, direction="minimize", sampler=sampler,
+        pruner=pruner,
+    )  # fmt: skip
+    if TUNE_ATTR not in study.user_attrs and not (study.user_attrs or study.get_trials(deepcopy=False)):
+        study.set_user_attr(TUNE_ATTR, identity)  # a new study (a study made by another tool is left alone)
+    stored = optuna.load_study(study_name=args.study, storage=storage).user_attrs.get(TUNE_ATTR)
+    if stored is None:
+        raise StudyError(f"--study {args.study!r} exists but is not a tuning study (e.g. an agents.study grid)")
+    if stored != identity:
+        diff = ", ".join(k for k in identity if stored.get(k) != identity[k])
+        raise StudyError(f"--study {args.study!r} exists with other settings ({diff}); use another --study name")
+    return study
+
+
+def write_best(study, path: Path, storage_label: str) -> Any:
+    import yaml
+
+    from agents.benchmark import atomic_write
+
+    best = study.best_trial
+    header = (
+        f"# Best of Optuna study {study.study_name!r} ({storage_label}): trial {best.number}, objective "
+        f"{best.value:.4f} (mean RMSE / PD on the tuning episodes, seeds {TUNE_SEED0} + i).\n"
+        f"# Use: python train.py --algo {study.user_attrs[TUNE_ATTR]['algo']} --config {path.name}\n"
+    )
+    atomic_write(path, header + yaml.safe_dump({"default": best.user_attrs["config"]}, sort_keys=False))
+    return best
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    import optuna
+    import torch
+    from optuna.trial import TrialState
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)  # heartbeat API
+    try:
+        base = validate(args)
+        storage = open_storage(args.storage, heartbeat=args.heartbeat, retry=False)
+        study = load_tune_study(storage, args, base)
+    except StudyError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    torch.set_num_threads(args.threads)
+    evaluate = TuningEvaluation(args.env, args.episodes)
+
+    def objective(trial: optuna.Trial) -> float:
+        config = trial_config(trial, base, args.algo, args.timesteps)
+        trial.set_user_attr("config", config)
+        return train_trial(trial, config, args.algo, args.env, args.seed, evaluate, args.evaluations)
+
+    finished = (TrialState.COMPLETE, TrialState.PRUNED)
+    study.optimize(
+        objective,
+        n_trials=args.trials,
+        callbacks=[optuna.study.MaxTrialsCallback(args.trials, states=finished)],
+        catch=(ValueError, RuntimeError),  # a sampled configuration that cannot train fails alone
+    )
+    if not any(t.state == TrialState.COMPLETE for t in study.get_trials(deepcopy=False)):
+        print(f"error: no trial of study {args.study!r} completed; nothing written", file=sys.stderr)
+        return 1
+    best = write_best(study, args.out, masked(args.storage))
+    value = best.value if math.isfinite(best.value) else float("nan")
+    print(f"best: trial {best.number}, mean RMSE / PD {value:.4f}; config written to {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
