@@ -121,6 +121,7 @@ def open_storage(url: str, heartbeat: int | None = None, grace: int | None = Non
     elif url.startswith("postgres"):
         engine_kwargs["connect_args"] = {"connect_timeout": 10}
     hb: dict[str, Any] = {}
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)  # heartbeat API (since 2.8)
     if heartbeat is not None:
         hb = {"heartbeat_interval": heartbeat, "grace_period": grace or 3 * heartbeat}
         if retry:
@@ -259,6 +260,7 @@ def make_objective(study, grid: dict[str, Any], runs_dir: Path, threads: int):
     from optuna.trial import TrialState
 
     def objective(trial: optuna.Trial) -> float:
+        objective.current = trial.number
         frozen = study._storage.get_trial(trial._trial_id)
         cell = cell_of(frozen)
         if cell is None:  # another worker popped the waiting trial first: the sampler made this one
@@ -292,6 +294,7 @@ def make_objective(study, grid: dict[str, Any], runs_dir: Path, threads: int):
         return value
 
     objective.cells_done = 0
+    objective.current = None
     return objective
 
 
@@ -302,6 +305,16 @@ def cell_states(study, grid: dict[str, Any]) -> tuple[set, int]:
     trials = study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.WAITING))
     done = {cell_of(t) for t in trials if t.state == TrialState.COMPLETE and "figures" in t.user_attrs}
     return done, sum(t.state == TrialState.WAITING for t in trials)
+
+
+def declared_stale(study, number: int | None) -> bool:
+    """Whether this worker's trial ``number`` was failed by another worker while it was still running."""
+    from optuna.trial import TrialState
+
+    if number is None:
+        return False
+    trial = next((t for t in study.get_trials(deepcopy=False) if t.number == number), None)
+    return trial is not None and trial.state == TrialState.FAIL
 
 
 def run_worker(study, grid: dict[str, Any], runs_dir: Path, threads: int, poll: float) -> int:
@@ -323,8 +336,14 @@ def run_worker(study, grid: dict[str, Any], runs_dir: Path, threads: int, poll: 
             waiting_note = False
             try:  # optimize: stale-trial check, atomic claim of a waiting trial, heartbeat thread, tell
                 study.optimize(objective, n_trials=1, catch=())
-            except optuna.exceptions.UpdateFinishedTrialError:
-                print("warning: this worker's trial was declared stale by another worker; moving on", file=sys.stderr)
+            except (optuna.exceptions.UpdateFinishedTrialError, ValueError):
+                if not declared_stale(study, objective.current):
+                    raise
+                print(
+                    f"warning: trial {objective.current} was declared stale by another worker (no heartbeat for "
+                    "the grace period); its cell is queued again",
+                    file=sys.stderr,
+                )
             continue
         if not waiting_note:
             print(f"[study {study.study_name}] {len(cells - done)} cell(s) running elsewhere; waiting", flush=True)
@@ -617,7 +636,6 @@ def main(argv: list[str] | None = None) -> int:
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)  # heartbeat API
     try:
         if args.command == "run":
             grid = validate(args)

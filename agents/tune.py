@@ -28,7 +28,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import warnings
 from pathlib import Path
 from typing import Any
 
@@ -293,7 +292,6 @@ def main(argv: list[str] | None = None) -> int:
     from optuna.trial import TrialState
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)  # heartbeat API
     try:
         base = validate(args)
         storage = open_storage(args.storage, heartbeat=args.heartbeat, retry=False)

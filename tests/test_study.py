@@ -166,6 +166,38 @@ def test_bad_input_is_one_line_exit_2_before_training(sqlite_study, tmp_path, ca
     assert not (tmp_path / "runs").exists()
 
 
+def test_a_worker_declared_stale_while_alive_moves_on_and_its_cell_is_redone(tmp_path, monkeypatch):
+    """A worker starved of CPU for longer than the grace period is failed by another worker: it must not
+    crash, its result is not recorded, and the re-queued cell ends with one complete record."""
+    from optuna.trial import TrialState
+
+    grid = {"algos": ["sac"], "envs": ["CPRD-Paper1-v0"], "seeds": [0, 1], "timesteps": 10, "episodes": 1,
+            "scenarios": ["CPRD-Paper1-v0"], "sets": []}  # fmt: skip
+    storage = study.open_storage(f"sqlite:///{tmp_path / 's.db'}", heartbeat=30)
+    st, grid = study.load_grid_study(storage, "g", grid)
+    trained = []
+
+    def train_cell(cell, grid, log_dir, threads):  # stands in for train.main: the loop is under test
+        trained.append(cell)
+        if len(trained) == 1:  # what another worker's fail_stale_trials does to a trial without heartbeat
+            (mine,) = st.get_trials(states=(TrialState.RUNNING,))
+            storage.set_trial_state_values(mine._trial_id, TrialState.FAIL)
+            storage.get_heartbeat_stale_trial_callback()(st, storage.get_trial(mine._trial_id))
+        (log_dir / "run").mkdir()
+        return log_dir / "run"
+
+    def evaluate_run(run_dir, episodes, scenarios):
+        return "final_model.zip", {"CPRD-Paper1-v0": {k: 1.0 for k in study.FIGURES}}
+
+    monkeypatch.setattr(study, "train_cell", train_cell)
+    monkeypatch.setattr(study, "evaluate_run", evaluate_run)
+    assert study.run_worker(st, grid, tmp_path / "runs", 1, poll=0.1) == 2
+    info = study.collect(st, grid)
+    cells = [("sac", "CPRD-Paper1-v0", 0), ("sac", "CPRD-Paper1-v0", 1)]
+    assert sorted(info["kept"]) == cells and info["duplicates"] == [] and len(info["failed"]) == 1
+    assert sorted(trained) == [cells[0], cells[0], cells[1]]
+
+
 # ---------------------------------------------------------------------------------------------------------------------
 # PostgreSQL: two workers at once, one killed in a cell
 
