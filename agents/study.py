@@ -543,7 +543,7 @@ def write_report(study, grid: dict[str, Any], storage_label: str, out: Path) -> 
         "",
         f"Cells: {len(info['kept'])}/{n_cells} complete, one record each; duplicates discarded: "
         f"{len(info['duplicates'])}{' (trials ' + str(info['duplicates']) + ')' if info['duplicates'] else ''}; "
-        f"failed trials (stale or crashed, redone): {len(info['failed'])}; "
+        f"failed trials (stale or crashed; their cells queued again): {len(info['failed'])}; "
         f"claims that yielded to an earlier one: {len(info['yielded'])}.",
     ]
     if info["missing"]:

@@ -31,7 +31,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from agents.study import DEFAULT_STORAGE, StudyError, import_train, masked, open_storage
+from agents.study import DEFAULT_STORAGE, StudyError, declared_stale, import_train, masked, open_storage
 
 TUNE_SEED0 = 2_000_000
 TUNE_ATTR = "cprd_tune"
@@ -302,18 +302,28 @@ def main(argv: list[str] | None = None) -> int:
     torch.set_num_threads(args.threads)
     evaluate = TuningEvaluation(args.env, args.episodes)
 
+    current: list[int] = []
+
     def objective(trial: optuna.Trial) -> float:
+        current.append(trial.number)
         config = trial_config(trial, base, args.algo, args.timesteps)
         trial.set_user_attr("config", config)
         return train_trial(trial, config, args.algo, args.env, args.seed, evaluate, args.evaluations)
 
     finished = (TrialState.COMPLETE, TrialState.PRUNED)
-    study.optimize(
-        objective,
-        n_trials=args.trials,
-        callbacks=[optuna.study.MaxTrialsCallback(args.trials, states=finished)],
-        catch=(ValueError, RuntimeError),  # a sampled configuration that cannot train fails alone
-    )
+    while len(study.get_trials(deepcopy=False, states=finished)) < args.trials:
+        try:
+            study.optimize(
+                objective,
+                n_trials=args.trials,
+                callbacks=[optuna.study.MaxTrialsCallback(args.trials, states=finished)],
+                catch=(ValueError, RuntimeError),  # a sampled configuration that cannot train fails alone
+            )
+            break
+        except (optuna.exceptions.UpdateFinishedTrialError, ValueError):
+            if not (current and declared_stale(study, current[-1])):
+                raise
+            print(f"warning: trial {current[-1]} was declared stale by another worker; going on", file=sys.stderr)
     if not any(t.state == TrialState.COMPLETE for t in study.get_trials(deepcopy=False)):
         print(f"error: no trial of study {args.study!r} completed; nothing written", file=sys.stderr)
         return 1
