@@ -126,11 +126,24 @@ def open_storage(url: str, heartbeat: int | None = None, grace: int | None = Non
         hb = {"heartbeat_interval": heartbeat, "grace_period": grace or 3 * heartbeat}
         if retry:
             hb["heartbeat_stale_trial_callback"] = optuna.storages.RetryHeartbeatStaleTrialCallback(max_retry=MAX_RETRY)
-    try:
-        return optuna.storages.RDBStorage(url, engine_kwargs=engine_kwargs, **hb)
-    except Exception as exc:  # noqa: BLE001 - any driver error means: not usable
-        first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-        raise StudyError(f"--storage {masked(url)}: cannot be used ({first})") from None
+    for attempt in range(5):
+        try:
+            return optuna.storages.RDBStorage(url, engine_kwargs=engine_kwargs, **hb)
+        except Exception as exc:  # noqa: BLE001 - any driver error means: not usable
+            if creation_race(exc) and attempt < 4:  # workers started at once on a new database
+                time.sleep(0.5 * (attempt + 1))
+                continue
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise StudyError(f"--storage {masked(url)}: cannot be used ({first})") from None
+    raise AssertionError("unreachable")
+
+
+def creation_race(exc: Exception) -> bool:
+    """Whether ``exc`` comes from two processes creating Optuna's tables at the same time."""
+    from sqlalchemy.exc import IntegrityError
+
+    text = str(exc).lower()
+    return isinstance(exc, IntegrityError) or "already exists" in text or "database is locked" in text
 
 
 def load_grid_study(storage, name: str, grid: dict[str, Any] | None):
