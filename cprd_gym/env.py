@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .core import task_from_env_kwargs
-from .kernel import OBS_CLIP
+from .kernel import A_T, OBS_CLIP
 from .scenarios import Scenario
 
 
@@ -176,6 +176,7 @@ class CPRDEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
         self.observation_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.task.obs_dim,), np.float32)
         self._renderer = None
+        self._renderer_episode = None
         self._trail: list[np.ndarray] = []
 
     @property
@@ -207,14 +208,17 @@ class CPRDEnv(gym.Env):
             return None
         from .render import Renderer
 
-        if self._renderer is None:
-            self._renderer = Renderer(self.scenario.nominal, human=self.render_mode == "human")
         ep = self.task.episodes[0]
+        if self._renderer is None or self._renderer_episode is not ep:
+            if self._renderer is not None:
+                self._renderer.close()
+            path, _, _ = ep.trajectory(np.linspace(0.0, self.scenario.duration, 200))
+            self._renderer = Renderer(self.scenario.nominal, ep.plant.anchors, path, self.render_mode == "human")
+            self._renderer_episode = ep
         frame = self._renderer.draw(
             p=self.task.states[0, 0:3],
             p_ref=self.task.aux[0, 0:3],
-            anchors=ep.plant.anchors,
-            trajectory=ep.trajectory,
+            tensions=self.task.aux[0, A_T : A_T + 4],
             trail=np.asarray(self._trail),
             t=float(self.task.states[0, 9] * self.scenario.params.dt),
         )
