@@ -103,7 +103,9 @@ def atomic_pickle(obj, path: Path) -> None:
 
 
 def make_callbacks(run_dir: Path, config: dict, eval_env, progress: bool):
-    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, EvalCallback, ProgressBarCallback
+    from stable_baselines3.common.callbacks import BaseCallback, CallbackList, ProgressBarCallback
+
+    from agents.callbacks import TrackingEvalCallback
 
     class AtomicCheckpoint(BaseCallback):
         """Every ``freq`` env steps: model (and replay buffer / normalisation) saved atomically."""
@@ -122,8 +124,9 @@ def make_callbacks(run_dir: Path, config: dict, eval_env, progress: bool):
     n_envs = config["n_envs"]
     callbacks = [
         AtomicCheckpoint(int(config.get("checkpoint_freq", 20_000))),
-        EvalCallback(
+        TrackingEvalCallback(
             eval_env,
+            env_kwargs=config.get("env_kwargs") or {},
             n_eval_episodes=int(config.get("eval_episodes", 4)),
             eval_freq=max(1, int(config.get("eval_freq", 10_000)) // n_envs),
             best_model_save_path=str(run_dir / "best"),

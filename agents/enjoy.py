@@ -151,8 +151,13 @@ def row(seed: int, mine: dict, pd: dict) -> str:
     ratio = mine["rmse_mm"] / pd["rmse_mm"] if pd["rmse_mm"] > 0 else float("nan")
     cells = [str(seed)]
     for rec in (mine, pd):
-        cells += [f"{rec['rmse_mm']:.2f}", f"{rec['max_mm']:.2f}", f"{rec['saturation_pct']:.1f}",
-                  f"{rec['slack_pct']:.1f}", rec["failed"] or "-"]
+        cells += [
+            f"{rec['rmse_mm']:.2f}",
+            f"{rec['max_mm']:.2f}",
+            f"{rec['saturation_pct']:.1f}",
+            f"{rec['slack_pct']:.1f}",
+            rec["failed"] or "-",
+        ]
     return "| " + " | ".join([*cells, f"{ratio:.3f}"]) + " |"
 
 
@@ -202,8 +207,10 @@ def main(argv: list[str] | None = None) -> int:
     twin = pd_twin(ctrl)
     stride = frame_stride(gym.make(env_id, **ctrl.env_kwargs).unwrapped.agent_period, args.fps)
     print(f"{ctrl.name} vs PD on {env_id}, seeds {args.seed}..{args.seed + args.episodes - 1}")
-    print(f"| seed | {ctrl.name} RMSE (mm) | max (mm) | sat (%) | slack (%) | failure "
-          "| PD RMSE (mm) | max (mm) | sat (%) | slack (%) | failure | RMSE / PD |")
+    print(
+        f"| seed | {ctrl.name} RMSE (mm) | max (mm) | sat (%) | slack (%) | failure "
+        "| PD RMSE (mm) | max (mm) | sat (%) | slack (%) | failure | RMSE / PD |"
+    )
     print("|" + "---|" * 12)
     pairs = []
     for seed in range(args.seed, args.seed + args.episodes):
@@ -214,8 +221,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.video is not None:
         fps = 1.0 / (stride * pairs[0][0]["agent_period"])
         frames, seconds = write_video(args.video, pairs, fps)
-        print(f"wrote {args.video}: {frames} frames at {fps:g} fps in {seconds:.1f} s "
-              f"({1e3 * seconds / max(frames, 1):.0f} ms per frame)")
+        print(
+            f"wrote {args.video}: {frames} frames at {fps:g} fps in {seconds:.1f} s "
+            f"({1e3 * seconds / max(frames, 1):.0f} ms per frame)"
+        )
     return 0
 
 

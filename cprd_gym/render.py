@@ -192,14 +192,20 @@ class Renderer:
 
     def _open_window(self) -> bool:
         if not display_available():
-            print("render_mode='human': no display found (DISPLAY / WAYLAND_DISPLAY unset); nothing will be shown, "
-                  "use render_mode='rgb_array'", file=sys.stderr)
+            print(
+                "render_mode='human': no display found (DISPLAY / WAYLAND_DISPLAY unset); nothing will be shown, "
+                "use render_mode='rgb_array'",
+                file=sys.stderr,
+            )
             return False
         import matplotlib.pyplot as plt
 
         if plt.get_backend().lower() in ("agg", "pdf", "ps", "svg", "cairo", "template"):
-            print(f"render_mode='human': matplotlib backend {plt.get_backend()!r} cannot open a window; "
-                  "nothing will be shown, use render_mode='rgb_array'", file=sys.stderr)
+            print(
+                f"render_mode='human': matplotlib backend {plt.get_backend()!r} cannot open a window; "
+                "nothing will be shown, use render_mode='rgb_array'",
+                file=sys.stderr,
+            )
             return False
         self.plt = plt
         plt.ion()
@@ -244,8 +250,9 @@ class ComparisonFigure:
     def __init__(self, params: CPRDParams, anchors: np.ndarray, path: np.ndarray, traces: list[dict], u_max: float):
         self.traces = traces
         self.fig = fig = agg_figure(VIDEO_SIZE)
-        grid = fig.add_gridspec(2, 2, height_ratios=(2.0, 1.0), left=0.05, right=0.97, bottom=0.08, top=0.95,
-                                hspace=0.05, wspace=0.14)
+        grid = fig.add_gridspec(
+            2, 2, height_ratios=(2.0, 1.0), left=0.05, right=0.97, bottom=0.08, top=0.95, hspace=0.05, wspace=0.14
+        )
         tmax = tension_scale(params)
         self.views = [
             RigView(fig.add_subplot(grid[0, i], projection="3d"), params, anchors, path, tr["name"], tmax)
@@ -270,8 +277,12 @@ class ComparisonFigure:
         self.err_ax.legend(fontsize=7, loc="upper right")
         for sign in (-1, 1):
             self.u_ax.axhline(sign * u_max, color="k", lw=0.8, ls=":")
-        self.u_ax.set(xlim=(0, t_end), ylim=(-1.15 * u_max, 1.15 * u_max), xlabel="t [s]",
-                      ylabel=f"voltage [V] (limit +-{u_max:g} V)")
+        self.u_ax.set(
+            xlim=(0, t_end),
+            ylim=(-1.15 * u_max, 1.15 * u_max),
+            xlabel="t [s]",
+            ylabel=f"voltage [V] (limit +-{u_max:g} V)",
+        )
         self.u_ax.set_title(f"solid: {traces[0]['name']}, dashed: {traces[1]['name']}", fontsize=8)
         self.u_ax.legend(fontsize=7, loc="upper right", ncol=3)
         for ax in (self.err_ax, self.u_ax):

@@ -1,0 +1,147 @@
+"""Training callbacks: periodic evaluation that reports tracking error, not only the return.
+
+:class:`TrackingEvalCallback` is SB3's ``EvalCallback`` that also collects ``info["tracking_error"]``
+during its evaluation episodes and logs, at every evaluation,
+
+* ``eval/rmse_mm``: mean over the evaluation episodes of each episode's RMS Cartesian tracking error
+  [mm] (the benchmark's ``rmse_mm``),
+* ``eval/rmse_vs_pd``: that divided by PD's mean RMSE on the same fixed evaluation episodes (computed
+  once, at the first evaluation, by running a zero residual through the same evaluation env),
+
+to TensorBoard (beside ``eval/mean_reward``) and as a row of ``<log_path>/tracking.csv`` with the
+columns ``timesteps,mean_return,rmse_mm,rmse_vs_pd`` (the whole small file is rewritten atomically at
+every evaluation). With ``env_kwargs`` it also evaluates the classical controllers once on the same
+episodes and writes their mean RMSE to ``<log_path>/levels.json`` (``{"PD": ..., "PD+FF": ...}``),
+which ``agents.plot`` draws as reference levels.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import EvalCallback
+from stable_baselines3.common.evaluation import evaluate_policy
+
+from .benchmark import atomic_write
+
+CSV_COLUMNS = ("timesteps", "mean_return", "rmse_mm", "rmse_vs_pd")
+CLASSICAL_LEVELS = ("PD+FF", "PD+I", "PD+FF+I")
+
+
+class EpisodeRMSE:
+    """``evaluate_policy`` callback: the RMS tracking error [mm] of every finished episode, in order."""
+
+    def __init__(self) -> None:
+        self.rmse_mm: list[float] = []
+        self._sum_sq: dict[int, float] = {}
+        self._steps: dict[int, int] = {}
+
+    def __call__(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+        i, info = locals_["i"], locals_["info"]
+        self._sum_sq[i] = self._sum_sq.get(i, 0.0) + float(info["tracking_error"]) ** 2
+        self._steps[i] = self._steps.get(i, 0) + 1
+        if locals_["done"]:
+            self.rmse_mm.append(1e3 * math.sqrt(self._sum_sq.pop(i) / self._steps.pop(i)))
+
+
+def mean_rmse(policy: Any, env, n_episodes: int, deterministic: bool = True) -> float:
+    """Mean per-episode RMSE [mm] of ``policy`` (anything with SB3's ``predict``) on ``env``."""
+    collect = EpisodeRMSE()
+    evaluate_policy(policy, env, n_eval_episodes=n_episodes, deterministic=deterministic, callback=collect, warn=False)
+    return float(np.mean(collect.rmse_mm))
+
+
+class TrackingEvalCallback(EvalCallback):
+    """``EvalCallback`` that also logs the tracking RMSE and its ratio to PD (see the module docstring).
+
+    Takes every argument of SB3's ``EvalCallback`` (``log_path`` is the folder of ``tracking.csv``), and:
+
+    :param env_kwargs: the env arguments the agent trains with; if given, the classical controllers'
+        RMSE on the same evaluation episodes goes to ``levels.json`` (the eval env must then be a
+        :class:`cprd_gym.sb3.CPRDSB3VecEnv` with ``fixed_episodes=True``, possibly wrapped).
+    """
+
+    def __init__(self, eval_env, *args: Any, env_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> None:
+        super().__init__(eval_env, *args, **kwargs)
+        self.env_kwargs = env_kwargs
+        self.pd_rmse_mm: float | None = None
+        self.rows: list[dict[str, float]] = []
+        self._collect = EpisodeRMSE()
+
+    @property
+    def csv_path(self) -> Path | None:
+        return None if self.log_path is None else Path(self.log_path).parent / "tracking.csv"
+
+    def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+        super()._log_success_callback(locals_, globals_)
+        self._collect(locals_, globals_)
+
+    def _on_step(self) -> bool:
+        evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
+        if not evaluating:
+            return super()._on_step()
+        if self.pd_rmse_mm is None:
+            self._reference_levels()
+        self._collect = EpisodeRMSE()
+        continue_training = super()._on_step()
+        rmse = float(np.mean(self._collect.rmse_mm))
+        ratio = rmse / self.pd_rmse_mm if self.pd_rmse_mm > 0 else float("nan")
+        self.logger.record("eval/rmse_mm", rmse)
+        self.logger.record("eval/rmse_vs_pd", ratio)
+        self.logger.dump(self.num_timesteps)
+        row = {"timesteps": self.num_timesteps, "mean_return": self.last_mean_reward, "rmse_mm": rmse}
+        self.rows.append({**row, "rmse_vs_pd": ratio})
+        self._write_csv()
+        return continue_training
+
+    def _reference_levels(self) -> None:
+        """PD's RMSE on the evaluation episodes (a zero residual through the eval env itself), and the
+        classical controllers' (in their own formulation, on the same seeds) when ``env_kwargs`` is set."""
+        from .pd import PDPolicy
+
+        self.pd_rmse_mm = mean_rmse(PDPolicy(), self.eval_env, self.n_eval_episodes)
+        levels = {"PD": self.pd_rmse_mm}
+        if self.env_kwargs is not None:
+            levels |= classical_levels(self.eval_env, self.env_kwargs, self.n_eval_episodes)
+        if self.log_path is not None:
+            path = Path(self.log_path).parent / "levels.json"
+            atomic_write(path, json.dumps({"episodes": self.n_eval_episodes, "rmse_mm": levels}, indent=1))
+
+    def _write_csv(self) -> None:
+        if self.csv_path is None:
+            return
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(self.rows)
+        atomic_write(self.csv_path, buf.getvalue())
+
+
+def classical_levels(eval_env, env_kwargs: dict[str, Any], n_episodes: int) -> dict[str, float]:
+    """Mean RMSE [mm] of each classical controller on the episodes of ``eval_env`` (same id, seed and
+    number of systems), with the agent's ``env_kwargs`` updated by the controller's own."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    from cprd_gym.sb3 import CPRDSB3VecEnv
+
+    from .enjoy import classical
+
+    base = eval_env.unwrapped
+    if not isinstance(base, CPRDSB3VecEnv) or base._fixed_seed is None:
+        raise ValueError("env_kwargs given, so eval_env must be a CPRDSB3VecEnv with fixed_episodes=True")
+    levels = {}
+    for name in CLASSICAL_LEVELS:
+        ctrl = classical(name)
+        kwargs = {**env_kwargs, **ctrl.env_kwargs}
+        env = VecMonitor(
+            CPRDSB3VecEnv(base.env_id, base.num_envs, seed=base._fixed_seed, fixed_episodes=True, **kwargs)
+        )
+        levels[name] = mean_rmse(ctrl.policy, env, n_episodes)
+        env.close()
+    return levels
