@@ -1,0 +1,256 @@
+"""What a real rig runs around an exported residual policy (numpy only; no cprd_gym, no torch).
+
+The ONNX file written by ``python -m agents.export`` maps one observation (float32, shape (1, n)) to
+one action (float32, shape (1, 3), in [-1, 1]); observation normalisation is inside it. Around it,
+every agent period, the rig does what the env does (``cprd_gym.kernel._observe`` and ``_task_step``):
+
+1. :func:`raw_fields`: its measurements, in SI units, into the observation's physical fields;
+2. :func:`build_observation`: each field divided by its scale, clipped to +-clip, non-finite entries
+   set to 0, the fields the policy was trained with selected in their order (all of it from the
+   model's metadata, :class:`RigSpec`);
+3. the policy: ``action = session.run(None, {"observation": obs[None]})[0][0]``;
+4. :class:`ResidualLoop`: the action drives the residual the PD gets over the next period, as in the
+   env: ``integral`` and ``cartesian`` modes integrate a Cartesian offset dp of the reference (the PD's
+   motor-angle reference gets J_model(p_ref) dp, ramped linearly across the period), ``setpoint`` a
+   filtered motor-angle offset (ramped), ``voltage`` a filtered voltage added before saturation.
+
+The paper's PD keeps running at its own rate (10 kHz) on the motor-angle reference theta^o plus the
+offset; with a zero action the loop adds nothing, so the rig falls back to the PD.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+
+METADATA_PREFIX = "cprd."
+
+
+@dataclass(frozen=True)
+class RigSpec:
+    """The conventions a rig must follow, as stored in the exported model's metadata.
+
+    :param fields: observation fields in order: dicts with ``name``, ``size``, ``meaning``, ``unit``,
+        ``scale`` (observation entry = value / scale, then clipped).
+    :param clip: observation clip (entries are in [-clip, clip]).
+    :param action_mode: ``integral``, ``cartesian``, ``setpoint`` or ``voltage``.
+    :param bound: per-axis bound of the residual (m, m, rad or V by mode).
+    :param agent_period: seconds between two policy calls.
+    :param cartesian_rate: offset rate at action 1 in ``cartesian`` mode [m/s].
+    :param integral_gain: largest integral gain in ``integral`` mode [1/s].
+    :param alpha: filter coefficient of ``setpoint`` / ``voltage`` modes (1 = no filter).
+    :param extra: every other metadata entry (env id and arguments, PD gains, u_max, ...).
+    """
+
+    fields: tuple[dict, ...]
+    clip: float
+    action_mode: str
+    bound: np.ndarray
+    agent_period: float
+    cartesian_rate: float
+    integral_gain: float
+    alpha: float
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def obs_dim(self) -> int:
+        return sum(int(f["size"]) for f in self.fields)
+
+    def field_slice(self, name: str) -> slice:
+        """Columns of field ``name`` in the observation."""
+        start = 0
+        for f in self.fields:
+            if f["name"] == name:
+                return slice(start, start + int(f["size"]))
+            start += int(f["size"])
+        raise KeyError(f"observation has no field {name!r}; it has {[f['name'] for f in self.fields]}")
+
+    @classmethod
+    def from_metadata(cls, metadata: Mapping[str, str]) -> RigSpec:
+        """From the ONNX model's metadata (``cprd.*`` keys, JSON values)."""
+        meta = {k[len(METADATA_PREFIX) :]: json.loads(v) for k, v in metadata.items() if k.startswith(METADATA_PREFIX)}
+        obs, action = meta.pop("observation"), meta.pop("action")
+        return cls(
+            fields=tuple(obs["fields"]),
+            clip=float(obs["clip"]),
+            action_mode=action["mode"],
+            bound=np.asarray(action["bound"], dtype=np.float64),
+            agent_period=float(meta.pop("agent_period")),
+            cartesian_rate=float(action["cartesian_rate"]),
+            integral_gain=float(action["integral_gain"]),
+            alpha=float(action["alpha"]),
+            extra=meta,
+        )
+
+    @classmethod
+    def from_onnx(cls, path: str) -> RigSpec:
+        import onnxruntime
+
+        session = onnxruntime.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+        return cls.from_metadata(session.get_modelmeta().custom_metadata_map)
+
+
+def raw_fields(
+    p_meas: np.ndarray,
+    v_meas: np.ndarray,
+    p_ref: np.ndarray,
+    v_ref: np.ndarray,
+    p_ref_near: np.ndarray,
+    p_ref_far: np.ndarray,
+    theta: np.ndarray,
+    theta_dot: np.ndarray,
+    theta_ref: np.ndarray,
+    theta_dot_ref: np.ndarray,
+    u_pd: np.ndarray,
+    u_max: float,
+    saturation: np.ndarray,
+    residual: np.ndarray,
+    t: float,
+    duration: float,
+    box: np.ndarray,
+    wind: np.ndarray | None = None,
+) -> dict[str, np.ndarray]:
+    """The observation's fields in physical units, from one period's measurements.
+
+    :param p_meas: camera-measured carrier position [m] (frame: anchors at z = 0, box [0, d] x [0, s] x [-v, 0]).
+    :param v_meas: measured carrier velocity [m/s].
+    :param p_ref: reference position p^o(t) [m]; ``v_ref`` its velocity [m/s].
+    :param p_ref_near: p^o(t + 0.1 s) [m]; ``p_ref_far``: p^o(t + 0.3 s) [m].
+    :param theta: encoder motor angles [rad]; ``theta_dot`` their rates [rad/s].
+    :param theta_ref: the PD's reference theta^o [rad] (without the residual); ``theta_dot_ref`` [rad/s].
+    :param u_pd: the PD's output before any voltage residual and saturation [V]; ``u_max`` the limit [V].
+    :param saturation: fraction of the last period each motor was saturated.
+    :param residual: the :class:`ResidualLoop`'s current residual / bound.
+    :param t: time since the start of the task [s]; ``duration`` its length [s].
+    :param box: workspace size (d, s, v) [m].
+    :param wind: wind force on the carrier [N] (only for privileged policies).
+    """
+    half = 0.5 * np.asarray(box, dtype=np.float64)
+    centre = np.array([half[0], half[1], -half[2]])
+    p_ref = np.asarray(p_ref, dtype=np.float64)
+    out = {
+        "pos_error": np.asarray(p_meas) - p_ref,
+        "vel_error": np.asarray(v_meas) - np.asarray(v_ref),
+        "motor_error": np.asarray(theta) - np.asarray(theta_ref),
+        "motor_rate_error": np.asarray(theta_dot) - np.asarray(theta_dot_ref),
+        "ref_position": (p_ref - centre) / half,
+        "ref_velocity": np.asarray(v_ref),
+        "preview_0.1s": np.asarray(p_ref_near) - p_ref,
+        "preview_0.3s": np.asarray(p_ref_far) - p_ref,
+        "pd_command": np.asarray(u_pd) / u_max,
+        "saturation": np.asarray(saturation),
+        "residual": np.asarray(residual),
+        "phase": np.array([min(t / duration, 1.0)]),
+    }
+    if wind is not None:
+        out["wind"] = np.asarray(wind)
+    return {k: np.asarray(v, dtype=np.float64).reshape(-1) for k, v in out.items()}
+
+
+def build_observation(fields: Mapping[str, np.ndarray], spec: RigSpec) -> np.ndarray:
+    """The policy's observation (float32, shape (obs_dim,)) from :func:`raw_fields`' output."""
+    parts = []
+    for f in spec.fields:
+        if f["name"] not in fields:
+            raise KeyError(
+                f"observation field {f['name']!r} missing (the policy needs {[g['name'] for g in spec.fields]})"
+            )
+        parts.append(np.asarray(fields[f["name"]], dtype=np.float64) / float(f["scale"]))
+    obs = np.concatenate(parts)
+    obs = np.where(np.isfinite(obs), obs, 0.0)
+    return np.clip(obs, -spec.clip, spec.clip).astype(np.float32)
+
+
+class ResidualLoop:
+    """The loop an action drives, per agent period (``cprd_gym.kernel._task_step``, one system).
+
+    State: ``residual`` (the applied residual / bound, in [-1, 1] for the Cartesian modes) and, for the
+    motor-angle modes, the ramp of the PD's motor-angle offset. Per period call :meth:`step` with the
+    action, the observation the policy just saw and (Cartesian modes) the PD model's full Jacobian J_d
+    at the current reference p_ref (also when its reference frame is uncoupled); then, over the next
+    period, add to the PD:
+
+    * ``integral`` / ``cartesian`` / ``setpoint``: to the motor-angle reference theta^o the offset
+      ``ramp_start + ramp_rate * s`` for s in [0, period) (its rate is not fed to the PD's velocity
+      reference);
+    * ``voltage``: ``voltage_offset`` [V] to the PD's voltage, before saturation.
+
+    :param spec: the exported model's :class:`RigSpec`.
+    """
+
+    def __init__(self, spec: RigSpec) -> None:
+        self.spec = spec
+        self.pos_error = spec.field_slice("pos_error") if spec.action_mode == "integral" else None
+        self.reset()
+
+    def reset(self) -> None:
+        self.residual = np.zeros(3)
+        self.previous = np.zeros(3)
+        self._ramp_start = np.zeros(3)
+        self._ramp_rate = np.zeros(3)
+
+    def step(self, action: np.ndarray, observation: np.ndarray, jacobian: np.ndarray | None = None) -> np.ndarray:
+        """Advance by one period; returns the new residual / bound (also in ``self.residual``).
+
+        :param action: the policy's output (clipped to [-1, 1]).
+        :param observation: the observation the policy just saw (``integral`` mode reads its error).
+        :param jacobian: the PD model's J_d at p_ref (3x3, [1/m]); required in ``integral`` / ``cartesian``.
+        """
+        spec = self.spec
+        if jacobian is None and spec.action_mode in ("integral", "cartesian"):
+            raise ValueError(f"step needs the model Jacobian at p_ref in {spec.action_mode!r} mode")
+        a = np.clip(np.asarray(action, dtype=np.float64).reshape(3), -1.0, 1.0)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        self.previous = self.residual.copy()
+        if spec.action_mode == "cartesian":
+            new = np.clip(self.residual + a * spec.cartesian_rate * spec.agent_period / spec.bound, -1.0, 1.0)
+        elif spec.action_mode == "integral":
+            # the gain is never negative: no action turns the loop into positive feedback
+            error = np.asarray(observation, dtype=np.float64)[self.pos_error] * self._pos_scale
+            gain = spec.integral_gain * np.maximum(a, 0.0)
+            new = np.clip(self.residual - gain * error * spec.agent_period / spec.bound, -1.0, 1.0)
+        elif spec.action_mode in ("setpoint", "voltage"):
+            new = self.residual + spec.alpha * (a - self.residual)
+        else:
+            raise ValueError(f"action mode must be integral, cartesian, setpoint or voltage, got {spec.action_mode!r}")
+        self.residual = new
+        self._update_ramp(jacobian)
+        return new
+
+    @property
+    def _pos_scale(self) -> float:
+        return float(next(f["scale"] for f in self.spec.fields if f["name"] == "pos_error"))
+
+    @property
+    def cartesian_offset(self) -> np.ndarray:
+        """Offset dp of the Cartesian reference [m] (``integral`` / ``cartesian`` modes)."""
+        return self.residual * self.spec.bound
+
+    @property
+    def voltage_offset(self) -> np.ndarray:
+        """Voltage added to the PD before saturation [V] (``voltage`` mode)."""
+        return self.residual * self.spec.bound if self.spec.action_mode == "voltage" else np.zeros(3)
+
+    @property
+    def ramp_start(self) -> np.ndarray:
+        """Motor-angle offset at the start of the coming period [rad]."""
+        return self._ramp_start
+
+    @property
+    def ramp_rate(self) -> np.ndarray:
+        """Its rate over the coming period [rad/s]."""
+        return self._ramp_rate
+
+    def _update_ramp(self, jacobian: np.ndarray | None) -> None:
+        spec = self.spec
+        if spec.action_mode == "setpoint":
+            self._ramp_start = self.previous * spec.bound
+            self._ramp_rate = (self.residual - self.previous) * spec.bound / spec.agent_period
+        elif spec.action_mode in ("integral", "cartesian"):
+            target = np.asarray(jacobian, dtype=np.float64) @ self.cartesian_offset  # J_d dp, first order in dp
+            start = self._ramp_start + self._ramp_rate * spec.agent_period  # where the last ramp ended
+            self._ramp_start, self._ramp_rate = start, (target - start) / spec.agent_period

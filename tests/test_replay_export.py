@@ -1,0 +1,261 @@
+"""Replay (agents.enjoy, render), training curves (agents.callbacks, agents.plot), ONNX export and rig loop."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import cprd_gym  # noqa: F401 - registers the env ids
+import train
+from agents import enjoy, export, plot, rig
+from agents.benchmark import Controller
+from agents.pd import PDPolicy
+from cprd_gym.kinematics import jacobian
+
+imageio = pytest.importorskip("imageio.v3")
+ort = pytest.importorskip("onnxruntime")
+SCENARIO = "CPRD-Paper1-v0"  # 4 s episodes
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory) -> Path:
+    """A tiny SAC run in the default formulation (integral mode, errors set, 50 ms period), with
+    VecNormalize and a non-zero initial policy, so that its deterministic actions vary."""
+    root = tmp_path_factory.mktemp("runs")
+    args = [
+        "--algo", "sac", "--env", SCENARIO, "--timesteps", "400", "--n-envs", "2", "--log-dir", str(root),
+        "--no-progress", "--no-benchmark", "--threads", "1", "--set", "eval_freq=200", "--set", "eval_episodes=2",
+        "--set", "learning_starts=100", "--set", "buffer_size=2000", "--set", "batch_size=32",
+        "--set", "normalize=true", "--set", "zero_init_policy=false", "--set", "initial_log_std=-1.0",
+    ]  # fmt: skip
+    assert train.main(args) == 0
+    (run,) = root.iterdir()
+    return run
+
+
+@pytest.fixture(scope="module")
+def onnx_file(run_dir, tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("export") / "policy.onnx"
+    assert export.main(["--model", str(run_dir / "final_model.zip"), "--out", str(out)]) == 0
+    return out
+
+
+def session(path: Path):
+    return ort.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+
+
+# Replay and render ---------------------------------------------------------------------------------
+def test_enjoy_pd_video_has_one_frame_per_25th_second(tmp_path, capsys):
+    video = tmp_path / "pd.mp4"
+    assert enjoy.main(["--controller", "PD", "--scenario", SCENARIO, "--video", str(video)]) == 0
+    frames = imageio.imread(video)
+    assert frames.shape == (100, 720, 1280, 3)  # 4 s at 25 frames/s
+    assert frames[0].std() > 10 and np.abs(frames[0].astype(int) - frames[-1]).mean() > 0.1
+    out = capsys.readouterr().out
+    assert "| 1000000 |" in out and "RMSE / PD" in out
+
+
+def test_enjoy_model_video_and_metrics(run_dir, tmp_path, capsys):
+    video = tmp_path / "model.mp4"
+    assert enjoy.main(["--model", str(run_dir / "final_model.zip"), "--episodes", "2", "--video", str(video)]) == 0
+    frames = imageio.imread(video)
+    assert frames.shape[0] == 2 * 80  # two 4 s episodes at the model's 50 ms period: one frame per period
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| 100000")]
+    assert len(rows) == 2
+    cells = rows[0].strip("|").split("|")
+    mine, pd, ratio = float(cells[1]), float(cells[6]), float(cells[11])
+    assert mine > 0 and pd > 0 and ratio == pytest.approx(mine / pd, rel=0.02)
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["--controller", "PID"],
+        ["--controller", "PD", "--scenario", "CPRD-v9"],
+        ["--controller", "PD", "--episodes", "0"],
+        ["--controller", "PD", "--video", "out.avi"],
+        ["--model", "no/such/model.zip"],
+    ],
+)
+def test_enjoy_bad_input_exits_2_before_any_work(args, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert enjoy.main(args) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and len(err.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_rgb_array_is_the_documented_3d_frame_and_human_without_display_says_so(monkeypatch, capsys):
+    from cprd_gym.render import FRAME_SIZE
+
+    env = gym.make("CPRD-v0", render_mode="rgb_array")
+    env.reset(seed=3)
+    first = env.render()
+    for _ in range(50):
+        env.step(np.zeros(3))
+    later = env.render()
+    env.close()
+    assert first.shape == later.shape == (FRAME_SIZE[1], FRAME_SIZE[0], 3) and first.dtype == np.uint8
+    assert np.abs(first.astype(int) - later).sum() > 0  # the carrier moved, the title changed
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    human = gym.make("CPRD-v0", render_mode="human")
+    human.reset(seed=3)
+    human.step(np.zeros(3))
+    assert human.render() is None
+    human.close()
+    err = capsys.readouterr().err
+    assert err.count("no display found") == 1
+
+
+# Training curves -----------------------------------------------------------------------------------
+def test_tracking_csv_levels_and_plot(run_dir, tmp_path):
+    with open(run_dir / "eval" / "tracking.csv", newline="") as f:
+        reader = csv.DictReader(f)
+        rows = list(reader)
+    assert tuple(reader.fieldnames) == ("timesteps", "mean_return", "rmse_mm", "rmse_vs_pd")
+    assert [int(r["timesteps"]) for r in rows] == [200, 400]
+    levels = json.loads((run_dir / "eval" / "levels.json").read_text())["rmse_mm"]
+    assert set(levels) == {"PD", "PD+FF", "PD+I", "PD+FF+I"} and all(v > 0 for v in levels.values())
+    for r in rows:
+        assert float(r["rmse_vs_pd"]) == pytest.approx(float(r["rmse_mm"]) / levels["PD"], rel=1e-9)
+    out = plot.plot_learning_curves({"sac": [run_dir, run_dir]}, tmp_path / "curves.png", {"PD": levels["PD"]})
+    assert out == tmp_path / "curves.png" and imageio.imread(out).shape[2] in (3, 4)
+    cli_out = tmp_path / "cli.png"
+    assert plot.main([str(run_dir), "--label", "tiny=*sac*", "--out", str(cli_out)]) == 0 and cli_out.stat().st_size
+    assert plot.group_runs([run_dir]) == {f"{SCENARIO}__sac": [run_dir]}
+    assert plot.main([str(tmp_path), "--out", str(tmp_path / "x.png")]) == 2
+
+
+# Export --------------------------------------------------------------------------------------------
+def real_observations(ctrl: Controller, n: int) -> np.ndarray:
+    """``n`` observations from episodes of ``ctrl`` (seeds 0, 1, ...)."""
+    observations = []
+    seed = 0
+    while len(observations) < n:
+        env = gym.make(SCENARIO, **ctrl.env_kwargs)
+        obs, _ = env.reset(seed=seed)
+        done = False
+        while not done and len(observations) < n:
+            observations.append(obs)
+            obs, _, terminated, truncated, _ = env.step(ctrl.act(obs))
+            done = terminated or truncated
+        seed += 1
+    return np.asarray(observations, dtype=np.float32)
+
+
+def test_onnx_matches_sb3_predict_on_real_observations(run_dir, onnx_file):
+    ctrl, _ = enjoy.load_controller(run_dir / "final_model.zip")
+    assert ctrl.obs_mean is not None  # the normalisation is part of what is checked
+    obs = real_observations(ctrl, 1000)
+    expected = np.array([ctrl.act(o) for o in obs])
+    got = session(onnx_file).run(None, {"observation": obs})[0]
+    assert got.shape == (1000, 3)
+    assert expected.std(axis=0).min() > 1e-3  # the actions vary: the test compares a real function
+    np.testing.assert_allclose(got, expected, atol=1e-5, rtol=0)
+
+
+def test_onnx_metadata_states_the_rig_conventions(run_dir, onnx_file):
+    spec = rig.RigSpec.from_onnx(str(onnx_file))
+    assert [f["name"] for f in spec.fields][:2] == ["pos_error", "vel_error"]
+    assert spec.obs_dim == 24 and spec.action_mode == "integral" and spec.agent_period == pytest.approx(0.05)
+    assert spec.fields[0]["unit"] == "m" and spec.fields[0]["scale"] == 0.01 and spec.clip == 10.0
+    assert spec.extra["pd"]["K_lp"] == 4200.0 and spec.extra["env_id"] == SCENARIO
+
+
+def env_fields(env) -> dict[str, np.ndarray]:
+    """:func:`agents.rig.raw_fields` from the env's internals, as a rig would measure them."""
+    from cprd_gym.kernel import AUX
+
+    task = env.unwrapped.task
+    st, ax = task.states[0], task.aux[0]
+    ep = task.episodes[0]
+    step = min(int(task.steps[0]), task.noise.shape[1] - 1)
+    t = float(st[9] * task.scenario.params.dt)
+    near, far = (ep.trajectory(np.array([t + h]))[0][0] for h in (0.1, 0.3))
+    prm = ep.plant
+    return rig.raw_fields(
+        p_meas=st[0:3] + task.noise[0, step, 0:3],
+        v_meas=st[3:6] + task.noise[0, step, 3:6],
+        p_ref=ax[AUX["p_ref"]],
+        v_ref=ax[AUX["pd_ref"]],
+        p_ref_near=near,
+        p_ref_far=far,
+        theta=ax[AUX["theta"]],
+        theta_dot=ax[AUX["theta_dot"]],
+        theta_ref=ax[AUX["theta_ref"]],
+        theta_dot_ref=ax[AUX["theta_dot_ref"]],
+        u_pd=ax[AUX["u_pd"]],
+        u_max=prm.u_max,
+        saturation=ax[AUX["sat_frac"]],
+        residual=task.residual[0],
+        t=t,
+        duration=task.scenario.duration,
+        box=np.array([prm.d, prm.s, prm.v]),
+        wind=ax[AUX["wind"]],
+    )
+
+
+def model_jacobian(env) -> np.ndarray:
+    from cprd_gym.kernel import AUX
+
+    task = env.unwrapped.task
+    ep = task.episodes[0]
+    return jacobian(task.aux[0, AUX["p_ref"]], ep.controller.model or ep.plant, coupled=True)
+
+
+def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int) -> int:
+    """One episode: the rig builds each observation and runs the loop; both must match the env."""
+    obs_env, _ = env.reset(seed=seed)
+    task = env.unwrapped.task
+    loop.reset()
+    done, steps = False, 0
+    while not done:
+        obs = rig.build_observation(env_fields(env), spec)
+        np.testing.assert_allclose(obs, obs_env, atol=2e-6, rtol=0)
+        action = policy(obs)
+        jac = model_jacobian(env) if spec.action_mode in ("integral", "cartesian") else None
+        loop.step(action, obs, jac)
+        obs_env, _, terminated, truncated, _ = env.step(action)
+        done = terminated or truncated
+        np.testing.assert_allclose(loop.residual, task.residual[0], atol=1e-9, rtol=0)
+        if spec.action_mode == "voltage":
+            np.testing.assert_allclose(loop.voltage_offset, task.du[0], atol=1e-9, rtol=0)
+        else:
+            np.testing.assert_allclose(loop.ramp_start, task.dth[0], atol=1e-9, rtol=0)
+            np.testing.assert_allclose(loop.ramp_rate, task.dth_rate[0], atol=1e-7, rtol=0)
+        steps += 1
+    return steps
+
+
+def test_rig_loop_driven_by_the_onnx_file_reproduces_the_env_episode(run_dir, onnx_file):
+    ctrl, _ = enjoy.load_controller(run_dir / "final_model.zip")
+    spec = rig.RigSpec.from_onnx(str(onnx_file))
+    sess = session(onnx_file)
+
+    def policy(obs):
+        return sess.run(None, {"observation": obs[None]})[0][0]
+
+    env = gym.make(SCENARIO, **ctrl.env_kwargs)
+    steps = drive(env, rig.ResidualLoop(spec), spec, policy, seed=7)
+    assert steps == 80 and np.abs(env.unwrapped.task.residual[0]).max() > 1e-6  # the residual moved
+
+
+@pytest.mark.parametrize("mode", ["cartesian", "setpoint", "voltage"])
+def test_rig_loop_other_action_modes(mode):
+    kwargs = {"action_mode": mode, "privileged": True}
+    spec = rig.RigSpec.from_metadata(
+        {
+            f"cprd.{k}": json.dumps(v)
+            for k, v in export.rig_metadata(Controller("x", PDPolicy(), kwargs), "CPRD-v0").items()
+        }
+    )
+    rng = np.random.default_rng(0)
+    env = gym.make("CPRD-v0", **kwargs)
+    env.unwrapped.task.max_steps = 60
+    assert drive(env, rig.ResidualLoop(spec), spec, lambda obs: rng.uniform(-1.2, 1.2, 3), seed=1) == 60
