@@ -8,7 +8,8 @@ calibration error, wind and sensor noise. Per episode it prints RMSE, max error,
 of both. ``--video`` writes the episodes as an MP4 (imageio + imageio-ffmpeg, ``pip install -e
 .[viz]``): the two rigs in 3-D side by side, the tracking error over time and the motor voltages
 against their limits (:class:`cprd_gym.render.ComparisonFigure`), one frame per ``1 / fps`` s of
-simulated time, so it plays in real time.
+simulated time (each showing the state after the last agent step before it), so it plays in real
+time: an episode of T s gives floor(T * fps) frames.
 """
 
 from __future__ import annotations
@@ -78,13 +79,13 @@ def pd_twin(ctrl: Controller) -> Controller:
     return Controller("PD", PDPolicy(), kwargs)
 
 
-def frame_stride(agent_period: float, fps: float) -> int:
-    """Agent steps per video frame (at least 1)."""
-    return max(1, round(1.0 / (fps * agent_period)))
+def frame_times(duration: float, fps: float) -> np.ndarray:
+    """Simulated times of an episode's video frames: 1/fps, 2/fps, ... up to ``duration``."""
+    return np.arange(1, math.floor(duration * fps + 1e-9) + 1) / fps
 
 
-def play_episode(env_id: str, ctrl: Controller, seed: int, stride: int) -> dict[str, Any]:
-    """One episode: the benchmark's metrics and, every ``stride`` agent steps, the state a frame shows."""
+def play_episode(env_id: str, ctrl: Controller, seed: int) -> dict[str, Any]:
+    """One episode: the benchmark's metrics and, after every agent step, the state a frame shows."""
     env = gym.make(env_id, **ctrl.env_kwargs)
     task = env.unwrapped.task
     obs, _ = env.reset(seed=seed)
@@ -100,16 +101,15 @@ def play_episode(env_id: str, ctrl: Controller, seed: int, stride: int) -> dict[
         max_err = max(max_err, info["max_error"])
         sat += info["saturation_fraction"]
         slack += info["slack_fraction"]
-        if steps % stride == 0:
-            for key, value in (
-                ("t", info["t"]),
-                ("p", info["p"]),
-                ("p_ref", info["p_ref"]),
-                ("tensions", task.aux[0, A_T : A_T + 4].copy()),
-                ("u", info["u"]),
-                ("error_mm", 1e3 * float(np.linalg.norm(info["p"] - info["p_ref"]))),
-            ):
-                frames[key].append(value)
+        for key, value in (
+            ("t", info["t"]),
+            ("p", info["p"]),
+            ("p_ref", info["p_ref"]),
+            ("tensions", task.aux[0, A_T : A_T + 4].copy()),
+            ("u", info["u"]),
+            ("error_mm", 1e3 * float(np.linalg.norm(info["p"] - info["p_ref"]))),
+        ):
+            frames[key].append(value)
     ep = task.episodes[0]
     record = {
         "name": ctrl.name,
@@ -121,7 +121,7 @@ def play_episode(env_id: str, ctrl: Controller, seed: int, stride: int) -> dict[
         "anchors": ep.plant.anchors.copy(),
         "path": ep.trajectory(np.linspace(0.0, task.scenario.duration, 200))[0],
         "params": task.scenario.nominal,
-        "agent_period": task.agent_period,
+        "duration": steps * task.agent_period,
         **{k: np.asarray(v, dtype=np.float64) for k, v in frames.items()},
     }
     env.close()
@@ -140,8 +140,8 @@ def write_video(path: Path, pairs: list[tuple[dict, dict]], fps: float) -> tuple
     with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=16) as writer:
         for mine, pd in pairs:
             fig = ComparisonFigure(mine["params"], mine["anchors"], mine["path"], [mine, pd], mine["params"].u_max)
-            for i in range(max(len(mine["t"]), len(pd["t"]))):
-                writer.append_data(fig.frame(i))
+            for t in frame_times(max(mine["duration"], pd["duration"]), fps):
+                writer.append_data(fig.frame(t))
                 count += 1
     tmp.replace(path)
     return count, time.perf_counter() - t0
@@ -205,7 +205,6 @@ def main(argv: list[str] | None = None) -> int:
         return fail(str(exc))
     env_id = args.scenario or trained_on or "CPRD-v0"
     twin = pd_twin(ctrl)
-    stride = frame_stride(gym.make(env_id, **ctrl.env_kwargs).unwrapped.agent_period, args.fps)
     print(f"{ctrl.name} vs PD on {env_id}, seeds {args.seed}..{args.seed + args.episodes - 1}")
     print(
         f"| seed | {ctrl.name} RMSE (mm) | max (mm) | sat (%) | slack (%) | failure "
@@ -214,15 +213,14 @@ def main(argv: list[str] | None = None) -> int:
     print("|" + "---|" * 12)
     pairs = []
     for seed in range(args.seed, args.seed + args.episodes):
-        mine = play_episode(env_id, ctrl, seed, stride)
-        pd = play_episode(env_id, twin, seed, stride)
+        mine = play_episode(env_id, ctrl, seed)
+        pd = play_episode(env_id, twin, seed)
         print(row(seed, mine, pd), flush=True)
         pairs.append((mine, pd))
     if args.video is not None:
-        fps = 1.0 / (stride * pairs[0][0]["agent_period"])
-        frames, seconds = write_video(args.video, pairs, fps)
+        frames, seconds = write_video(args.video, pairs, args.fps)
         print(
-            f"wrote {args.video}: {frames} frames at {fps:g} fps in {seconds:.1f} s "
+            f"wrote {args.video}: {frames} frames at {args.fps:g} fps in {seconds:.1f} s "
             f"({1e3 * seconds / max(frames, 1):.0f} ms per frame)"
         )
     return 0

@@ -121,7 +121,9 @@ def raw_fields(
     :param p_ref_near: p^o(t + 0.1 s) [m]; ``p_ref_far``: p^o(t + 0.3 s) [m].
     :param theta: encoder motor angles [rad]; ``theta_dot`` their rates [rad/s].
     :param theta_ref: the PD's reference theta^o [rad] (without the residual); ``theta_dot_ref`` [rad/s].
-    :param u_pd: the PD's output before any voltage residual and saturation [V]; ``u_max`` the limit [V].
+    :param u_pd: the PD's output at the end of the last period [V]: K_lp (theta^o + motor offset - theta) +
+        K_lv (theta_dot^o - theta_dot), plus u^o with feedforward, before the voltage residual and
+        saturation; ``u_max`` the limit [V].
     :param saturation: fraction of the last period each motor was saturated.
     :param residual: the :class:`ResidualLoop`'s current residual / bound.
     :param t: time since the start of the task [s]; ``duration`` its length [s].

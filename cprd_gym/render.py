@@ -292,13 +292,12 @@ class ComparisonFigure:
         moving = [a for view in self.views for a in view.moving_artists]
         self.blitter = Blitter(fig, [*moving, *self.err_lines, *self.u_lines, *self.cursors, self.title])
 
-    def frame(self, i: int) -> np.ndarray:
-        """Pixels of frame ``i``: sample ``i`` of each trace (the shorter one holds its last sample)."""
-        t_now = 0.0
+    def frame(self, t_now: float) -> np.ndarray:
+        """Pixels of the frame at simulated time ``t_now``: each trace's last sample at or before it (a
+        trace that ended earlier holds its last sample)."""
         parts = []
         for n, (tr, view) in enumerate(zip(self.traces, self.views, strict=True)):
-            j = min(i, len(tr["t"]) - 1)
-            t_now = max(t_now, float(tr["t"][j]))
+            j = int(np.clip(np.searchsorted(tr["t"], t_now + 1e-9, side="right") - 1, 0, len(tr["t"]) - 1))
             view.update(tr["p"][j], tr["p_ref"][j], tr["tensions"][j], tr["p"][: j + 1])
             self.err_lines[n].set_data(tr["t"][: j + 1], tr["error_mm"][: j + 1])
             for k in range(3):

@@ -64,7 +64,7 @@ def test_enjoy_model_video_and_metrics(run_dir, tmp_path, capsys):
     video = tmp_path / "model.mp4"
     assert enjoy.main(["--model", str(run_dir / "final_model.zip"), "--episodes", "2", "--video", str(video)]) == 0
     frames = imageio.imread(video)
-    assert frames.shape[0] == 2 * 80  # two 4 s episodes at the model's 50 ms period: one frame per period
+    assert frames.shape[0] == 2 * 100  # two 4 s episodes at 25 frames/s (the model decides every 50 ms)
     rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| 100000")]
     assert len(rows) == 2
     cells = rows[0].strip("|").split("|")
