@@ -92,7 +92,7 @@ def plot_learning_curves(
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(7.0, 4.0), dpi=110)
+    fig = Figure(figsize=(9.0, 4.0), dpi=110)
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     for label, runs in curves.items():
@@ -106,8 +106,12 @@ def plot_learning_curves(
         ax.axhline(value, color="k", ls=style, lw=1.0, label=f"{name}: {value:.3g} mm")
     ax.set(xlabel="training steps", ylabel="evaluation RMSE [mm] (log)", yscale="log")
     ax.set_title("Tracking error during training (median, band: interquartile range over seeds)", fontsize=10)
+    from matplotlib.ticker import LogFormatter
+
+    ax.yaxis.set_major_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(3, 1.5)))
+    ax.yaxis.set_minor_formatter(LogFormatter(labelOnlyBase=False, minor_thresholds=(3, 1.5)))
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png")

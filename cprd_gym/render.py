@@ -84,7 +84,7 @@ class RigView:
         ax.set_zlabel("z [m]", fontsize=7, labelpad=-8)
         ax.tick_params(labelsize=6, pad=-3)
         ax.set_proj_type("ortho")
-        ax.view_init(elev=28, azim=-62)
+        ax.view_init(elev=32, azim=-40)
         ax.set_title(title, fontsize=9)
 
     @property
@@ -251,7 +251,7 @@ class ComparisonFigure:
         self.traces = traces
         self.fig = fig = agg_figure(VIDEO_SIZE)
         grid = fig.add_gridspec(
-            2, 2, height_ratios=(2.0, 1.0), left=0.05, right=0.97, bottom=0.08, top=0.95, hspace=0.05, wspace=0.14
+            2, 2, height_ratios=(2.0, 1.0), left=0.05, right=0.97, bottom=0.08, top=0.92, hspace=0.05, wspace=0.14
         )
         tmax = tension_scale(params)
         self.views = [
