@@ -27,6 +27,7 @@ FRAME_SIZE = (640, 480)  # width, height [pixels] of render_mode="rgb_array"
 DPI = 100
 ROPE_GAP = 0.03  # drawn distance between the two parallel ropes [m]
 SEGMENT_NAMES = ("k", "h", "m", "n")  # anchor K, H, M, N to the carrier
+_SAID_NO_WINDOW = False  # "no display" is said once per process, not at every episode
 
 
 def tension_scale(params: CPRDParams) -> float:
@@ -191,7 +192,11 @@ class Renderer:
         self.blitter = None if self.window else Blitter(self.fig, [*self.view.moving_artists, self.title])
 
     def _open_window(self) -> bool:
+        global _SAID_NO_WINDOW
+        if _SAID_NO_WINDOW:
+            return False
         if not display_available():
+            _SAID_NO_WINDOW = True
             print(
                 "render_mode='human': no display found (DISPLAY / WAYLAND_DISPLAY unset); nothing will be shown, "
                 "use render_mode='rgb_array'",
@@ -201,6 +206,7 @@ class Renderer:
         import matplotlib.pyplot as plt
 
         if plt.get_backend().lower() in ("agg", "pdf", "ps", "svg", "cairo", "template"):
+            _SAID_NO_WINDOW = True
             print(
                 f"render_mode='human': matplotlib backend {plt.get_backend()!r} cannot open a window; "
                 "nothing will be shown, use render_mode='rgb_array'",

@@ -91,7 +91,10 @@ def test_enjoy_bad_input_exits_2_before_any_work(args, tmp_path, monkeypatch, ca
 
 
 def test_rgb_array_is_the_documented_3d_frame_and_human_without_display_says_so(monkeypatch, capsys):
+    from cprd_gym import render
     from cprd_gym.render import FRAME_SIZE
+
+    monkeypatch.setattr(render, "_SAID_NO_WINDOW", False)
 
     env = gym.make("CPRD-v0", render_mode="rgb_array")
     env.reset(seed=3)
@@ -105,9 +108,10 @@ def test_rgb_array_is_the_documented_3d_frame_and_human_without_display_says_so(
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     human = gym.make("CPRD-v0", render_mode="human")
-    human.reset(seed=3)
-    human.step(np.zeros(3))
-    assert human.render() is None
+    for seed in (3, 4):  # said once, not once per episode
+        human.reset(seed=seed)
+        human.step(np.zeros(3))
+        assert human.render() is None
     human.close()
     err = capsys.readouterr().err
     assert err.count("no display found") == 1
@@ -124,6 +128,14 @@ def test_tracking_csv_levels_and_plot(run_dir, tmp_path):
     assert set(levels) == {"PD", "PD+FF", "PD+I", "PD+FF+I"} and all(v > 0 for v in levels.values())
     for r in rows:
         assert float(r["rmse_vs_pd"]) == pytest.approx(float(r["rmse_mm"]) / levels["PD"], rel=1e-9)
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    (events,) = (run_dir / "tb").iterdir()
+    board = EventAccumulator(str(events))
+    board.Reload()
+    logged = [(e.step, e.value) for e in board.Scalars("eval/rmse_mm")]
+    assert logged == [(int(r["timesteps"]), pytest.approx(float(r["rmse_mm"]), rel=1e-6)) for r in rows]
+    assert len(board.Scalars("eval/rmse_vs_pd")) == len(rows)
     out = plot.plot_learning_curves({"sac": [run_dir, run_dir]}, tmp_path / "curves.png", {"PD": levels["PD"]})
     assert out == tmp_path / "curves.png" and imageio.imread(out).shape[2] in (3, 4)
     cli_out = tmp_path / "cli.png"
