@@ -136,14 +136,17 @@ def write_video(path: Path, pairs: list[tuple[dict, dict]], fps: float) -> tuple
 
     t0 = time.perf_counter()
     count = 0
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=16) as writer:
-        for mine, pd in pairs:
-            fig = ComparisonFigure(mine["params"], mine["anchors"], mine["path"], [mine, pd], mine["params"].u_max)
-            for t in frame_times(max(mine["duration"], pd["duration"]), fps):
-                writer.append_data(fig.frame(t))
-                count += 1
-    tmp.replace(path)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")  # renamed when complete: no half-written video
+    try:
+        with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=16) as writer:
+            for mine, pd in pairs:
+                fig = ComparisonFigure(mine["params"], mine["anchors"], mine["path"], [mine, pd], mine["params"].u_max)
+                for t in frame_times(max(mine["duration"], pd["duration"]), fps):
+                    writer.append_data(fig.frame(t))
+                    count += 1
+        tmp.replace(path)
+    finally:
+        tmp.unlink(missing_ok=True)
     return count, time.perf_counter() - t0
 
 
