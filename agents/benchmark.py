@@ -17,8 +17,6 @@ import dataclasses
 import io
 import json
 import math
-import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,6 +28,7 @@ import yaml
 import cprd_gym
 
 from .pd import CartesianIntegralPolicy, PDFeedforwardPolicy, PDPolicy
+from .persist import atomic_write
 
 EVAL_SEED0 = 1_000_000
 SCENARIO_IDS = tuple(cprd_gym.ENV_IDS)
@@ -55,29 +54,36 @@ class Controller:
         return action
 
 
-def atomic_write(path: Path, data: str | bytes) -> None:
-    """Write to a temporary file in the same folder, then rename (no half-written results)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "wb") as f:
-        f.write(data.encode() if isinstance(data, str) else data)
-    os.replace(tmp, path)
-
-
 def load_model(path: str | Path) -> Controller:
-    """Load a saved SB3 model; its run folder's ``config.yaml`` gives the algo and env arguments, and a
-    ``vecnormalize.pkl`` beside the model is applied to the observations."""
+    """Load a saved SB3 model with the task formulation it carries (:func:`agents.persist.read_task`);
+    a model saved as a unit is verified against its manifest first and its VecNormalize statistics are
+    applied to the observations. A model without a task of its own needs its run folder's
+    ``config.yaml``; with neither it is refused (``ValueError``)."""
     from .algos import ALGOS
+    from .persist import UnitError, read_task_record, unit_part, verify_unit
 
     path = Path(path)
     if not path.exists() and path.with_suffix(".zip").exists():
         path = path.with_suffix(".zip")
     if not path.is_file():
         raise ValueError(f"--model {path}: no such model file")
+    try:
+        record = read_task_record(path)
+        manifest = verify_unit(path) if record is not None and record.get("unit") else None
+    except UnitError as exc:
+        raise ValueError(f"--model {exc}") from None
     run_dir = next((d for d in (path.parent, path.parent.parent) if (d / "config.yaml").is_file()), None)
-    config = yaml.safe_load((run_dir / "config.yaml").read_text()) if run_dir else {}
-    algo = config.get("algo")
-    candidates = [algo] if algo else list(ALGOS)
+    if record is not None:
+        env_kwargs, algo = dict(record["env_kwargs"]), record.get("algo")
+    elif run_dir is not None:
+        config = yaml.safe_load((run_dir / "config.yaml").read_text()) or {}
+        env_kwargs, algo = dict(config.get("env_kwargs") or {}), config.get("algo")
+    else:
+        raise ValueError(
+            f"--model {path}: the model carries no task formulation and has no config.yaml in its run folder; "
+            "its action mode, observation set and agent period are unknown"
+        )
+    candidates = [algo] if algo in ALGOS else list(ALGOS)
     model = None
     for name in candidates:
         try:
@@ -88,8 +94,13 @@ def load_model(path: str | Path) -> Controller:
             continue
     if model is None:
         raise ValueError(f"--model {path}: not loadable by any of {candidates}")
-    ctrl = Controller(f"{algo.upper()} ({path.parent.name}/{path.stem})", model, dict(config.get("env_kwargs", {})))
-    for stats in (path.parent / "vecnormalize.pkl", run_dir / "vecnormalize.pkl" if run_dir else None):
+    ctrl = Controller(f"{algo.upper()} ({path.parent.name}/{path.stem})", model, env_kwargs)
+    if manifest is not None:
+        part = unit_part(path, manifest, "vecnormalize")
+        stats_files = [part] if part is not None else []
+    else:
+        stats_files = [path.parent / "vecnormalize.pkl", run_dir / "vecnormalize.pkl" if run_dir else None]
+    for stats in stats_files:
         if stats is not None and stats.is_file():
             import pickle
 
@@ -318,6 +329,9 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
+    existing = next(p for p in (args.out, *args.out.parents) if p.exists())
+    if not existing.is_dir():
+        parser.error(f"--out {args.out}: {existing} is a file; give a folder (checked before anything is evaluated)")
     controllers = default_controllers()
     try:
         for spec in args.model:

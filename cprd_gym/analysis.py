@@ -12,8 +12,6 @@ from __future__ import annotations
 
 import argparse
 import io
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -207,10 +205,9 @@ def plot_elastic(out: Path, rows: list[dict]) -> Path:
 
 
 def _atomic_bytes(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "wb") as f:
-        f.write(data)
-    os.replace(tmp, path)
+    from agents.persist import atomic_write  # imported here: the physics package does not need agents
+
+    atomic_write(path, data)
 
 
 def _png(fig) -> bytes:

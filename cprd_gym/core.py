@@ -180,10 +180,34 @@ class TaskBatch:
             if scenario not in SCENARIOS:
                 raise ValueError(f"unknown scenario {scenario!r}; valid: {sorted(SCENARIOS)}")
             scenario = SCENARIOS[scenario]
+        if not isinstance(scenario, Scenario):
+            raise ValueError(f"scenario must be a Scenario or one of {sorted(SCENARIOS)}, got {scenario!r}")
+        for name, value in (("feedforward", feedforward), ("privileged", privileged)):
+            if not (isinstance(value, (bool, np.bool_)) or (name == "feedforward" and value is None)):
+                allowed = "True, False or None" if name == "feedforward" else "True or False"
+                raise ValueError(f"{name} must be {allowed}, got {value!r}")
+        if not isinstance(num, (int, np.integer)) or isinstance(num, bool):
+            raise ValueError(f"num (number of envs) must be an integer >= 1, got {num!r}")
+        for name, value in (
+            ("agent_period", agent_period),
+            ("voltage_bound", voltage_bound),
+            ("residual_smoothing", residual_smoothing),
+            ("cartesian_bound", cartesian_bound),
+            ("cartesian_rate", cartesian_rate),
+            ("integral_gain", integral_gain),
+        ):
+            if not _is_finite_number(value):
+                raise ValueError(f"{name} must be a finite number, got {value!r}")
         if feedforward is not None:
             scenario = dataclasses.replace(scenario, feedforward=bool(feedforward))
         self.scenario = scenario
         dt = scenario.params.dt
+        longest = min(MAX_AGENT_PERIOD, scenario.duration)
+        if agent_period > longest + 1e-12:
+            raise ValueError(
+                f"agent_period must be in (0, {longest:g}] s (at most 1 s and the episode's {scenario.duration:g} s), "
+                f"got {agent_period!r}"
+            )
         n_sub = round(agent_period / dt)
         if not (agent_period > 0 and n_sub >= 1 and abs(n_sub * dt - agent_period) < 1e-9 * max(agent_period, 1.0)):
             raise ValueError(f"agent_period must be a positive whole multiple of dt = {dt} s, got {agent_period!r}")
@@ -191,9 +215,10 @@ class TaskBatch:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
         if reward not in REWARD_MODES:
             raise ValueError(f"reward must be one of {REWARD_MODES}, got {reward!r}")
-        bound = np.broadcast_to(
-            np.asarray(scenario.setpoint_bound if setpoint_bound is None else setpoint_bound, dtype=np.float64), 3
-        ).copy()
+        raw = np.asarray(scenario.setpoint_bound if setpoint_bound is None else setpoint_bound)
+        if raw.dtype.kind not in "iuf" or raw.shape not in ((), (3,)):
+            raise ValueError(f"setpoint_bound must be None, a number or 3 numbers > 0 rad, got {setpoint_bound!r}")
+        bound = np.broadcast_to(raw.astype(np.float64), 3).copy()
         if not np.all(np.isfinite(bound)) or np.any(bound <= 0):
             raise ValueError(f"setpoint_bound must be > 0 rad, got {setpoint_bound!r}")
         if not (math.isfinite(voltage_bound) and voltage_bound > 0):
@@ -226,7 +251,7 @@ class TaskBatch:
         }[action_mode]
         self.cartesian_rate = float(cartesian_rate)
         self.alpha = 1.0 if residual_smoothing == 0 else self.agent_period / (residual_smoothing + self.agent_period)
-        self.weights = weights or RewardWeights()
+        self.weights = _checked_weights(weights or RewardWeights())
         self.privileged = privileged
         self.safety = safety or Safety(margin=0.0, z_min=0.05)
         self.obs_columns = observation_columns(observe, privileged)
@@ -461,6 +486,27 @@ class TaskBatch:
         return info
 
 
+MAX_AGENT_PERIOD = 1.0  # [s]; also never longer than the episode
+
+
+def _is_finite_number(value: object) -> bool:
+    return (
+        isinstance(value, (int, float, np.integer, np.floating))
+        and not isinstance(value, bool)
+        and math.isfinite(value)
+    )
+
+
+def _checked_weights(weights: RewardWeights) -> RewardWeights:
+    """Every reward weight a finite number >= 0, the error scale > 0."""
+    for name in RewardWeights.__dataclass_fields__:
+        value = getattr(weights, name)
+        if not _is_finite_number(value) or value < 0 or (name == "error_scale" and value == 0):
+            rule = "> 0 m" if name == "error_scale" else ">= 0"
+            raise ValueError(f"reward_weights.{name} must be a finite number {rule}, got {value!r}")
+    return weights
+
+
 def task_from_env_kwargs(num: int, kwargs: dict) -> TaskBatch:
     """A :class:`TaskBatch` from the env's keyword arguments (``reward_weights`` as a plain mapping).
 
@@ -477,6 +523,8 @@ def task_from_env_kwargs(num: int, kwargs: dict) -> TaskBatch:
     if unknown:
         raise ValueError(f"unknown CPRD env argument(s) {unknown}; valid: {sorted(valid | {'reward_weights'})}")
     if weights is not None:
+        if not isinstance(weights, dict):
+            raise ValueError(f"reward_weights must be a mapping of {sorted(RewardWeights.__dataclass_fields__)}")
         fields = set(RewardWeights.__dataclass_fields__)
         bad = sorted(set(weights) - fields)
         if bad:

@@ -177,6 +177,7 @@ class CPRDEnv(gym.Env):
         self.observation_space = spaces.Box(-OBS_CLIP, OBS_CLIP, (self.task.obs_dim,), np.float32)
         self._renderer = None
         self._trail: list[np.ndarray] = []
+        self._has_reset = False
 
     @property
     def scenario(self) -> Scenario:
@@ -188,9 +189,12 @@ class CPRDEnv(gym.Env):
         self._trail = [self.task.states[0, 0:3].copy()]
         info = self.task.info_one(0)
         info["randomised"] = self.task.episodes[0].randomised
+        self._has_reset = True
         return self.task.obs[0].astype(np.float32), info
 
     def step(self, action):
+        if not self._has_reset:
+            raise RuntimeError("CPRDEnv.step() called before reset(): call reset() first")
         task = self.task
         reward, terminated, truncated = task.step_one(action)
         info = task.info_one(0)

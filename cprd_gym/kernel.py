@@ -941,6 +941,9 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
                 row[M_DTH + k] = start
                 row[M_RATE + k] = (target - start) / period
         clipped[b] += was_clipped
+    failed_before = np.empty(num, dtype=np.bool_)
+    for b in range(num):  # the failure penalty is charged on the step that fails, not on later ones
+        failed_before[b] = mem[b, M_S0 + _S_STATUS] != 0.0
     empty_log = np.empty((0, NLOG_CONST))
     for b in range(mem.shape[0]):
         row = mem[b]
@@ -995,6 +998,6 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
         terms[b, 2] = -w_effort * effort / 3.0
         terms[b, 3] = -w_rate * rate / 3.0
         terms[b, 4] = -w_sat * sat
-        terms[b, 5] = -w_fail if row[M_S0 + _S_STATUS] != 0.0 else 0.0
+        terms[b, 5] = -w_fail if row[M_S0 + _S_STATUS] != 0.0 and not failed_before[b] else 0.0
         reward[b] = terms[b, 0] + terms[b, 1] + terms[b, 2] + terms[b, 3] + terms[b, 4] + terms[b, 5]
     return True

@@ -7,8 +7,6 @@
 from __future__ import annotations
 
 import argparse
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -82,11 +80,11 @@ def markdown_table(results: dict[int, dict]) -> str:
 
 
 def _save(fig, path: Path) -> None:
-    """Write a figure atomically (temporary file in the same folder, then rename)."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".png")
-    os.close(fd)
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, path)
+    """Write a figure atomically (:func:`agents.persist.atomic_path`)."""
+    from agents.persist import atomic_path
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
 
 
 def make_figures(out: Path, logs: dict[int, dict[str, np.ndarray]], params: CPRDParams) -> list[Path]:
@@ -188,9 +186,9 @@ def main(argv: list[str] | None = None) -> None:
     files = make_figures(args.out, logs, CPRDParams())
     table = markdown_table(results)
     md = args.out / "examples.md"
-    tmp = md.with_suffix(".md.tmp")
-    tmp.write_text(table)
-    os.replace(tmp, md)
+    from agents.persist import atomic_write
+
+    atomic_write(md, table)
     print(table)
     for f in [*files, md]:
         print(f"wrote {f}")

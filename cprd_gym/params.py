@@ -7,6 +7,7 @@ documented assumptions (see the field comments and ``MODEL.md``).
 from __future__ import annotations
 
 import dataclasses
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -17,14 +18,22 @@ Triple = tuple[float, float, float]
 ROPE_INCIDENCE = np.array([[0, 1, 1, 0], [0, 0, 1, 1], [1, 1, 1, 1]], dtype=np.float64)
 SEGMENT_NAMES = ("k", "h", "m", "n")
 ROPE_MODELS = ("rigid", "elastic")
+TRIPLE_FIELDS = ("winch_radius", "rotor_resistance", "back_emf", "torque_constant", "viscous_friction", "rotor_inertia")
+
+
+def _real(value: object) -> float:
+    """``value`` as a float; a ``TypeError`` for what is not a real number (str, bool, None, ...)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
+        raise TypeError(f"expected a number, got {value!r} ({type(value).__name__})")
+    return float(value)
 
 
 def _triple(value: float | Triple) -> Triple:
-    if isinstance(value, (int, float)):
-        return (float(value),) * 3
-    out = tuple(float(v) for v in value)
-    if len(out) != 3:
-        raise ValueError(f"expected a scalar or 3 values, got {len(out)}")
+    if np.ndim(value) == 0:
+        return (_real(value),) * 3
+    out = tuple(_real(v) for v in np.asarray(value, dtype=object).ravel())
+    if len(out) != 3 or np.ndim(value) != 1:
+        raise ValueError(f"expected a scalar or 3 values, got {np.shape(value)}")
     return out  # type: ignore[return-value]
 
 
@@ -96,19 +105,24 @@ class CPRDParams:
     rope_damping: float = 2.0e-3
 
     def __post_init__(self) -> None:
-        for name in (
-            "winch_radius",
-            "rotor_resistance",
-            "back_emf",
-            "torque_constant",
-            "viscous_friction",
-            "rotor_inertia",
-        ):
+        for name in TRIPLE_FIELDS:
             try:
                 object.__setattr__(self, name, _triple(getattr(self, name)))
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"CPRDParams.{name}: {exc}") from None
-        offsets = np.asarray(self.anchor_offsets, dtype=np.float64)
+        for f in dataclasses.fields(self):
+            if f.name in TRIPLE_FIELDS or f.name in ("anchor_offsets", "rope_model"):
+                continue
+            try:
+                object.__setattr__(self, f.name, _real(getattr(self, f.name)))
+            except TypeError as exc:
+                raise ValueError(f"CPRDParams.{f.name}: {exc}") from None
+        if not isinstance(self.rope_model, str):
+            raise ValueError(f"CPRDParams.rope_model must be one of {ROPE_MODELS}, got {self.rope_model!r}")
+        raw = np.asarray(self.anchor_offsets)
+        if raw.dtype.kind not in "iuf":
+            raise ValueError(f"CPRDParams.anchor_offsets must be 4x3 numbers [m], got {self.anchor_offsets!r}")
+        offsets = raw.astype(np.float64)
         if offsets.shape != (4, 3):
             raise ValueError(f"CPRDParams.anchor_offsets must be 4x3 (anchors K,H,M,N), got {offsets.shape}")
         object.__setattr__(self, "anchor_offsets", tuple(tuple(float(x) for x in row) for row in offsets))

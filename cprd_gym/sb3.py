@@ -13,6 +13,8 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 from .core import task_from_env_kwargs, termination_reason
 from .kernel import OBS_CLIP
 
+CPRD_ENTRY_POINT = "cprd_gym.env:CPRDEnv"
+
 
 class CPRDSB3VecEnv(VecEnv):
     """N CPR-D episodes for SB3, stepped in one compiled call; SB3 semantics (reset in the same step,
@@ -35,8 +37,9 @@ class CPRDSB3VecEnv(VecEnv):
         **kwargs: Any,
     ) -> None:
         env_id = env_id.split(":")[-1]
-        if env_id not in gym.registry:
-            raise ValueError(f"unknown env id {env_id!r}")
+        ids = sorted(k for k, s in gym.registry.items() if s.entry_point == CPRD_ENTRY_POINT)
+        if env_id not in ids:
+            raise ValueError(f"env_id must be a registered CPR-D id {ids}, got {env_id!r}")
         spec = gym.registry[env_id]
         self.task = task_from_env_kwargs(n_envs, {**spec.kwargs, **kwargs})
         if spec.max_episode_steps is not None:  # registered for 10 ms steps: never past the scenario's end
@@ -47,6 +50,7 @@ class CPRDSB3VecEnv(VecEnv):
         self.render_mode = None
         self._rngs = [seeding.np_random(None)[0] for _ in range(n_envs)]
         self._actions = np.zeros((n_envs, 3))
+        self._has_reset = False
         if fixed_episodes and seed is None:
             raise ValueError("fixed_episodes=True needs a seed")
         self._fixed_seed = seed if fixed_episodes else None
@@ -61,12 +65,15 @@ class CPRDSB3VecEnv(VecEnv):
             self._reset_seeds()
         for i in range(self.num_envs):
             self.task.reset_one(i, self._rngs[i])
+        self._has_reset = True
         return self.task.obs.astype(np.float32)
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 3)
 
     def step_wait(self):
+        if not self._has_reset:
+            raise RuntimeError("CPRDSB3VecEnv.step() called before reset(): call reset() first")
         task = self.task
         reward, terminated, truncated = task.step(self._actions)
         reward = reward.copy()

@@ -19,6 +19,14 @@ from .simulator import ControllerConfig
 from .trajectory import Trajectory, paper_line, random_point_to_point
 
 
+def _finite(value: object) -> bool:
+    return (
+        isinstance(value, (int, float, np.integer, np.floating))
+        and not isinstance(value, (bool, np.bool_))
+        and math.isfinite(value)
+    )
+
+
 @dataclass(frozen=True)
 class Scenario:
     """One benchmark task.
@@ -73,8 +81,21 @@ class Scenario:
             raise ValueError(f"Scenario.trajectory must be 'paper' or 'random', got {self.trajectory!r}")
         if self.wind not in ("none", "paper", "gusts"):
             raise ValueError(f"Scenario.wind must be 'none', 'paper' or 'gusts', got {self.wind!r}")
-        if self.duration <= 0:
-            raise ValueError(f"Scenario.duration must be > 0 s, got {self.duration}")
+        if not (_finite(self.duration) and self.duration > 0):
+            raise ValueError(f"Scenario.duration must be a finite number > 0 s, got {self.duration!r}")
+        if not isinstance(self.feedforward, (bool, np.bool_)):
+            raise ValueError(f"Scenario.feedforward must be True or False, got {self.feedforward!r}")
+        if not (_finite(self.u_max) and self.u_max > 0):
+            raise ValueError(f"Scenario.u_max must be a finite number > 0 V, got {self.u_max!r}")
+        for name in (
+            "gust_bandwidth", "mass_spread", "motor_spread", "anchor_error", "radius_error", "position_noise",
+            "velocity_noise",
+        ):  # fmt: skip
+            value = getattr(self, name)
+            if not (_finite(value) and value >= 0):
+                raise ValueError(f"Scenario.{name} must be a finite number >= 0, got {value!r}")
+        if not isinstance(self.params, CPRDParams):
+            raise ValueError(f"Scenario.params must be a CPRDParams, got {type(self.params).__name__}")
         ControllerConfig(frame=self.frame)  # validates the frame name
 
     @property

@@ -151,6 +151,22 @@ class System:
         return int(self.state[K.STATE["status"]])
 
 
+def check_trajectory(trajectory: Trajectory, params: CPRDParams, safety: Safety = Safety()) -> None:
+    """Raise ``ValueError`` when the reference leaves the workspace box shrunk by ``safety.margin``
+    (z strictly below the anchor plane). Its moves are straight lines, so checking their end points
+    suffices. A reference may come closer to the anchor plane than ``safety.z_min``: that is a
+    failure the closed loop reports, not an impossible reference."""
+    points = [("start", 0, trajectory.moves[0].p0)] + [("end", i, m.p1) for i, m in enumerate(trajectory.moves)]
+    for name, i, point in points:
+        p = np.asarray(point, dtype=np.float64)
+        if not params.in_box(p, safety.margin):
+            raise ValueError(
+                f"trajectory move {i} {name} {p.tolist()} is outside the workspace: allowed x in "
+                f"[{safety.margin:g}, {params.d - safety.margin:g}], y in [{safety.margin:g}, "
+                f"{params.s - safety.margin:g}], z in [{-params.v + safety.margin:g}, 0) m"
+            )
+
+
 def build_system(
     params: CPRDParams,
     trajectory: Trajectory,
@@ -174,6 +190,9 @@ def build_system(
     disturbance = Disturbance.none() if disturbance is None else disturbance
     controller = ControllerConfig() if controller is None else controller
     model = params if controller.model is None else controller.model
+    if not isinstance(trajectory, Trajectory):
+        raise ValueError(f"trajectory must be a cprd_gym.Trajectory, got {type(trajectory).__name__}")
+    check_trajectory(trajectory, params, safety)
     start = trajectory.start if p0 is None else np.asarray(p0, dtype=np.float64)
     params.check_position(start, "p0")
     state = np.zeros(K.NS)

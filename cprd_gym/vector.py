@@ -41,17 +41,33 @@ class CPRDVectorEnv(VectorEnv):
         self._rngs = [seeding.np_random(None)[0] for _ in range(num_envs)]
         self._np_random, _ = seeding.np_random(None)
         self._needs_reset = np.zeros(num_envs, dtype=bool)
+        self._has_reset = False
 
     def reset(self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None):
         if seed is not None:
-            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, int) else list(seed)
-            self._rngs = [seeding.np_random(s)[0] for s in seeds]
+            self._rngs = [seeding.np_random(s)[0] for s in self._seed_list(seed)]
         for i in range(self.num_envs):
             self.task.reset_one(i, self._rngs[i], options)
         self._needs_reset[:] = False
+        self._has_reset = True
         return self.task.obs.astype(np.float32), self._infos()
 
+    def _seed_list(self, seed: int | list[int]) -> list[int]:
+        """One seed per sub-env (an int gives seed + i); checked before anything changes."""
+        if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(self.num_envs)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"reset(seed=...) needs an int or {self.num_envs} seeds (one per env), got {seeds!r}")
+        bad = [s for s in seeds if s is not None and not (isinstance(s, (int, np.integer)) and s >= 0)]
+        if bad or isinstance(seed, bool):
+            raise ValueError(f"seeds must be integers >= 0 (or None), got {seed!r}")
+        return seeds
+
     def step(self, actions):
+        if not self._has_reset:
+            raise RuntimeError("CPRDVectorEnv.step() called before reset(): call reset() first")
         task = self.task
         actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 3)
         done_before = self._needs_reset.copy()
