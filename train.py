@@ -158,14 +158,14 @@ def reserve_run_dir(log_dir: Path, name: str) -> Path:
 
 class GracefulStop:
     """SIGINT and SIGTERM: the first asks training to stop at the next step (``requested``); signals
-    while :meth:`saving` is active are held until the save is done. Outside training (benchmark)
-    they raise ``KeyboardInterrupt``."""
+    while :meth:`saving` is active are held until the save is done. While ``interruptible`` (the
+    final benchmark, after everything is saved) they raise ``KeyboardInterrupt``."""
 
     SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
     def __init__(self) -> None:
         self.requested: int | None = None
-        self.training = False
+        self.interruptible = False
         self._saving = 0
         self._previous: dict[int, Any] = {}
 
@@ -174,7 +174,7 @@ class GracefulStop:
             self.requested = signum
         if self._saving:
             print(f"\n{signal.Signals(signum).name}: waiting for the save to finish", file=sys.stderr, flush=True)
-        elif not self.training:
+        elif self.interruptible:
             raise KeyboardInterrupt
 
     def __enter__(self) -> GracefulStop:
@@ -387,15 +387,14 @@ def train_and_report(args, model, config, callbacks, run_dir: Path, task: dict, 
 
     remaining = max(0, int(config["n_timesteps"]) - (model.num_timesteps if args.resume else 0))
     t0 = time.time()
-    stop.training = True
     model.learn(
         total_timesteps=remaining, callback=callbacks, reset_num_timesteps=args.resume is None, tb_log_name="run"
     )
-    stop.training = False
     elapsed = time.time() - t0
-    if stop.requested is not None:
-        print(f"\n{signal.Signals(stop.requested).name}: saving the latest model", file=sys.stderr, flush=True)
-    save_all(model, run_dir / "final_model", task, stop)
+    with stop.saving():
+        if stop.requested is not None:
+            print(f"\n{signal.Signals(stop.requested).name}: saving the latest model", file=sys.stderr, flush=True)
+        save_all(model, run_dir / "final_model", task, stop)
     if stop.requested is not None:
         print(f"saved {run_dir / 'final_model.zip'} at {model.num_timesteps} steps", file=sys.stderr, flush=True)
         return stop.exit_code
@@ -406,8 +405,11 @@ def train_and_report(args, model, config, callbacks, run_dir: Path, task: dict, 
     }
     atomic_write(run_dir / "timing.yaml", yaml.safe_dump(timing))
     print(f"trained {model.num_timesteps} steps in {elapsed:.0f} s; model in {run_dir / 'final_model.zip'}")
+    if stop.requested is not None:  # a signal just after the final save: everything is saved, stop here
+        return stop.exit_code
     if args.no_benchmark:
         return 0
+    stop.interruptible = True
     try:
         return final_benchmark(run_dir, args.benchmark_episodes)
     except KeyboardInterrupt:

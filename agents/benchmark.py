@@ -60,7 +60,7 @@ def load_model(path: str | Path) -> Controller:
     applied to the observations. A model without a task of its own needs its run folder's
     ``config.yaml``; with neither it is refused (``ValueError``)."""
     from .algos import ALGOS
-    from .persist import UnitError, read_task_record, unit_part, verify_unit
+    from .persist import UnitError, manifest_path, read_task_record, unit_part, verify_unit
 
     path = Path(path)
     if not path.exists() and path.with_suffix(".zip").exists():
@@ -69,7 +69,7 @@ def load_model(path: str | Path) -> Controller:
         raise ValueError(f"--model {path}: no such model file")
     try:
         record = read_task_record(path)
-        manifest = verify_unit(path) if record is not None and record.get("unit") else None
+        manifest = verify_unit(path) if manifest_path(path).is_file() else None
     except UnitError as exc:
         raise ValueError(f"--model {exc}") from None
     run_dir = next((d for d in (path.parent, path.parent.parent) if (d / "config.yaml").is_file()), None)
@@ -108,6 +108,8 @@ def load_model(path: str | Path) -> Controller:
                 vn = pickle.load(f)
             ctrl.obs_mean, ctrl.obs_var, ctrl.clip_obs = vn.obs_rms.mean, vn.obs_rms.var, vn.clip_obs
             break
+    if ctrl.obs_mean is None and record is not None and record.get("normalized"):
+        raise ValueError(f"--model {path}: trained with VecNormalize, but its vecnormalize.pkl is not beside it")
     return ctrl
 
 

@@ -243,8 +243,9 @@ def save_unit(
         tmp = _temp_name(model_final)
         staged.append((tmp, model_final))
         model.save(tmp)
+        normalized = isinstance(model.get_env(), VecNormalize)
         with zipfile.ZipFile(tmp, "a", zipfile.ZIP_DEFLATED) as zf:
-            zf.writestr(TASK_MEMBER, json.dumps({**task, "unit": True}, indent=1))
+            zf.writestr(TASK_MEMBER, json.dumps({**task, "normalized": normalized}, indent=1))
         parts = {"model": _describe(tmp, model_final, steps)}
         buffer = getattr(model, "replay_buffer", None)
         if replay_buffer and buffer is not None:
