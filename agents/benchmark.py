@@ -73,15 +73,21 @@ def load_model(path: str | Path) -> Controller:
     except UnitError as exc:
         raise ValueError(f"--model {exc}") from None
     run_dir = next((d for d in (path.parent, path.parent.parent) if (d / "config.yaml").is_file()), None)
+    zoo_dir = path.parent / path.stem  # rl-baselines3-zoo: logs/<algo>/<env>_<n>/<env>.zip and <env>/args.yml
     if record is not None:
         env_kwargs, algo = dict(record["env_kwargs"]), record.get("algo")
     elif run_dir is not None:
         config = yaml.safe_load((run_dir / "config.yaml").read_text()) or {}
         env_kwargs, algo = dict(config.get("env_kwargs") or {}), config.get("algo")
+    elif (zoo_dir / "args.yml").is_file():
+        zoo_args = _zoo_yaml(zoo_dir / "args.yml")
+        env_kwargs, algo = dict(zoo_args.get("env_kwargs") or {}), zoo_args.get("algo")
+        run_dir = zoo_dir
     else:
         raise ValueError(
-            f"--model {path}: the model carries no task formulation and has no config.yaml in its run folder; "
-            "its action mode, observation set and agent period are unknown"
+            f"--model {path}: the model carries no task formulation and has no config.yaml in its run folder "
+            "(its action mode, observation set and agent period are unknown); attach one with "
+            "agents.persist.add_task(path, agents.persist.task_record(env_kwargs))"
         )
     candidates = [algo] if algo in ALGOS else list(ALGOS)
     model = None
@@ -111,6 +117,24 @@ def load_model(path: str | Path) -> Controller:
     if ctrl.obs_mean is None and record is not None and record.get("normalized"):
         raise ValueError(f"--model {path}: trained with VecNormalize, but its vecnormalize.pkl is not beside it")
     return ctrl
+
+
+class _ZooLoader(yaml.SafeLoader):
+    """Safe YAML plus the ``OrderedDict`` tag that rl-baselines3-zoo writes into ``args.yml``."""
+
+
+_ZooLoader.add_constructor(
+    "tag:yaml.org,2002:python/object/apply:collections.OrderedDict",
+    lambda loader, node: dict(loader.construct_sequence(node, deep=True)[0]),
+)
+
+
+def _zoo_yaml(path: Path) -> dict:
+    try:
+        data = yaml.load(path.read_text(), Loader=_ZooLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: not readable ({' '.join(str(exc).split())})") from None
+    return data if isinstance(data, dict) else {}
 
 
 def run_episode(env_id: str, controller: Controller, seed: int, keep_trace: bool = False) -> dict[str, Any]:

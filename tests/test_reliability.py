@@ -154,6 +154,17 @@ def test_a_zip_without_task_or_config_is_refused(tmp_path):
     assert load_model(tmp_path / "bare.zip").env_kwargs["agent_period"] == 0.05
 
 
+def test_a_zoo_model_is_evaluated_with_the_env_kwargs_of_its_args_yml(tmp_path):
+    from collections import OrderedDict
+
+    run = tmp_path / "logs" / "sac" / "CPRD-v0_1"
+    (run / "CPRD-v0").mkdir(parents=True)
+    small_sac().save(run / "CPRD-v0.zip")
+    zoo_args = OrderedDict([("algo", "sac"), ("env", "CPRD-v0"), ("env_kwargs", TASK["env_kwargs"])])
+    (run / "CPRD-v0" / "args.yml").write_text(yaml.dump(zoo_args))  # as rl-baselines3-zoo writes it
+    assert load_model(run / "CPRD-v0.zip").env_kwargs == TASK["env_kwargs"]
+
+
 # 3. SIGTERM saves; a second SIGINT during the save waits for it ------------------------------------------
 def start_run(tmp_path: Path, *extra: str) -> subprocess.Popen:
     args = [*SMALL, "--timesteps", "100000", "--log-dir", str(tmp_path), "--set", "checkpoint_freq=20000", *extra]
