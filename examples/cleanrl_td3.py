@@ -104,7 +104,10 @@ def main():
                     for net, tgt in ((actor, actor_t), (q1, q1_t), (q2, q2_t)):
                         for p, pt in zip(net.parameters(), tgt.parameters(), strict=True):
                             pt.mul_(1 - args.tau).add_(args.tau * p)
-    torch.save(actor.state_dict(), run_dir / "actor.pt")
+    from agents.persist import atomic_path  # written atomically, like everything the project writes
+
+    with atomic_path(run_dir / "actor.pt") as tmp:
+        torch.save(actor.state_dict(), tmp)
     print(
         f"done: {len(returns)} episodes, last return {returns[-1] if returns else float('nan'):.1f}; actor in {run_dir}"
     )
