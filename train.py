@@ -272,7 +272,7 @@ def _error(message: str) -> int:
     return 2
 
 
-def load_resume(args, env, run_dir_hint: Path, normalize: bool):
+def load_resume(args, env, run_dir_hint: Path, normalize: bool, task: dict):
     """The verified checkpoint unit of ``--resume`` loaded onto ``env`` (ValueError when unusable)."""
     from agents.algos import ALGOS, OFF_POLICY
     from agents.persist import UnitError, clean_stale_temps, read_task_record, unit_part, verify_unit
@@ -289,6 +289,11 @@ def load_resume(args, env, run_dir_hint: Path, normalize: bool):
         raise ValueError(f"--resume {exc}") from None
     if record.get("algo") not in (None, args.algo):
         raise ValueError(f"--resume {path}: a {record['algo']} model, not {args.algo}")
+    trained = record.get("env_kwargs", task["env_kwargs"])
+    changed = sorted(k for k in task["env_kwargs"] if trained.get(k) != task["env_kwargs"][k])
+    if changed:
+        diff = ", ".join(f"{k}: {trained.get(k)!r} -> {task['env_kwargs'][k]!r}" for k in changed)
+        raise ValueError(f"--resume {path}: the config changes the task the model was trained on ({diff})")
     stats = unit_part(path, manifest, "vecnormalize")
     if normalize:
         from stable_baselines3.common.vec_env import VecNormalize
@@ -354,7 +359,7 @@ def main(argv: list[str] | None = None) -> int:
     tb_hint = args.log_dir / name
     try:
         if args.resume is not None:
-            model = load_resume(args, env, tb_hint, bool(config.get("normalize")))
+            model = load_resume(args, env, tb_hint, bool(config.get("normalize")), task)
         else:
             model = make_model(
                 args.algo, env, hyper, seed=args.seed, device=args.device, tensorboard_log=str(tb_hint / "tb"),

@@ -291,6 +291,13 @@ def test_resume_refuses_an_incomplete_or_mismatched_unit(run_dir, tmp_path, dama
     assert not log.exists() or not any(log.iterdir())
 
 
+def test_resume_refuses_a_config_that_changes_the_task(run_dir, tmp_path, capsys):
+    ckpt = run_dir / "checkpoints" / "latest.zip"
+    args = [*SMALL, "--log-dir", str(tmp_path), "--resume", str(ckpt), "--set", "env_kwargs.agent_period=0.02"]
+    assert train.main(args) == 2
+    assert "agent_period: 0.05 -> 0.02" in capsys.readouterr().err and not any(tmp_path.iterdir())
+
+
 def test_resume_from_a_verified_unit_continues(run_dir, tmp_path):
     log = tmp_path / "runs"
     ckpt = run_dir / "checkpoints" / "latest.zip"
