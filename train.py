@@ -309,6 +309,30 @@ def load_resume(args, env, run_dir_hint: Path, normalize: bool, task: dict):
     return model
 
 
+def build_envs(env_id: str, algo: str, seed: int, config: dict[str, Any]):
+    """Training and evaluation envs (VecMonitor, VecNormalize when ``normalize``) and the task record
+    every saved model carries; pins ``config["env_kwargs"]`` to the values that define the task."""
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from agents.persist import task_record
+    from cprd_gym.sb3 import CPRDSB3VecEnv
+
+    env_kwargs = dict(config.get("env_kwargs") or {})
+    base_env = CPRDSB3VecEnv(env_id, config["n_envs"], seed=seed, **env_kwargs)
+    if base_env.task.action_mode == "setpoint":
+        # Pin the action scale, so that evaluation on other scenarios keeps this agent's units.
+        env_kwargs.setdefault("setpoint_bound", base_env.task.bound.tolist())
+    config["env_kwargs"] = env_kwargs
+    interface = {**env_kwargs, "feedforward": base_env.task.scenario.feedforward}
+    task = task_record(interface, algo=algo, trained_on=env_id)
+    env = VecMonitor(base_env)
+    eval_env = VecMonitor(CPRDSB3VecEnv(env_id, 1, seed=EVAL_SEED_OFFSET + seed, fixed_episodes=True, **env_kwargs))
+    if config.get("normalize"):
+        env = VecNormalize(env, norm_reward=False, clip_obs=10.0)
+        eval_env = VecNormalize(eval_env, norm_reward=False, clip_obs=10.0, training=False)
+    return env, eval_env, task
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     import gymnasium as gym
@@ -331,29 +355,14 @@ def main(argv: list[str] | None = None) -> int:
 
     import torch
     from stable_baselines3.common.utils import set_random_seed
-    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from agents.algos import make_model
-    from agents.persist import atomic_write, task_record
-    from cprd_gym.sb3 import CPRDSB3VecEnv
+    from agents.persist import atomic_write
 
     torch.set_num_threads(args.threads or max(1, min(2, os.cpu_count() or 1)))
     set_random_seed(args.seed)
     name = f"{env_id}__{args.algo}__{args.seed}__{time.strftime('%Y%m%d-%H%M%S')}"
-    env_kwargs = dict(config.get("env_kwargs") or {})
-    base_env = CPRDSB3VecEnv(env_id, config["n_envs"], seed=args.seed, **env_kwargs)
-    if base_env.task.action_mode == "setpoint":
-        # Pin the action scale, so that evaluation on other scenarios keeps this agent's units.
-        env_kwargs.setdefault("setpoint_bound", base_env.task.bound.tolist())
-    config["env_kwargs"] = env_kwargs
-    interface = {**env_kwargs, "feedforward": base_env.task.scenario.feedforward}
-    task = task_record(interface, algo=args.algo, trained_on=env_id)
-    env = VecMonitor(base_env)
-    eval_seed = EVAL_SEED_OFFSET + args.seed
-    eval_env = VecMonitor(CPRDSB3VecEnv(env_id, 1, seed=eval_seed, fixed_episodes=True, **env_kwargs))
-    if config.get("normalize"):
-        env = VecNormalize(env, norm_reward=False, clip_obs=10.0)
-        eval_env = VecNormalize(eval_env, norm_reward=False, clip_obs=10.0, training=False)
+    env, eval_env, task = build_envs(env_id, args.algo, args.seed, config)
     hyper = {k: v for k, v in config.items() if k not in RUN_KEYS}
     verbose = hyper.pop("verbose", 0)
     tb_hint = args.log_dir / name
