@@ -9,8 +9,6 @@
   :func:`verify_unit` checks a unit before it is resumed or evaluated.
 * The model's task formulation (the env arguments that define what its actions and observations
   mean) travels inside its ``.zip`` as the member ``cprd_task.json``: :func:`read_task`.
-
-Nothing here imports torch or SB3 at module level.
 """
 
 from __future__ import annotations

@@ -105,8 +105,9 @@ for i in range(1000):
 """
 
 
-@pytest.mark.parametrize("delay", [0.0, 0.05, 0.15])
-def test_sigkill_during_a_save_keeps_the_previous_unit(tmp_path, delay):
+@pytest.mark.parametrize("writing", [".latest.tmp-", ".latest_replay_buffer.tmp-", ".latest.manifest.tmp-"])
+def test_sigkill_during_a_save_keeps_the_previous_unit(tmp_path, writing):
+    """SIGKILL while the model, the buffer or the manifest of the second save is being written."""
     stem = tmp_path / "checkpoints" / "latest"
     code = SAVER.format(stem=str(stem))
     proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True, cwd=ROOT, env=ENV)
@@ -114,7 +115,10 @@ def test_sigkill_during_a_save_keeps_the_previous_unit(tmp_path, delay):
         lines = iter(proc.stdout.readline, "")
         assert next(line for line in lines if line.startswith("end 0"))
         assert next(lines).startswith("begin 1")
-        time.sleep(delay)
+        deadline = time.time() + 60
+        while not any(name.startswith(writing) for name in os.listdir(stem.parent)):
+            assert time.time() < deadline and proc.poll() is None
+            time.sleep(0.0005)
         proc.send_signal(signal.SIGKILL)
         proc.wait(30)
     finally:
