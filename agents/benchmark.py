@@ -353,11 +353,15 @@ def main(argv: list[str] | None = None) -> None:
         "--no-randomization", action="store_true", help="skip the second pass with the env's domain randomisation"
     )
     args = parser.parse_args(argv)
+
+    def fail(message: str):  # one line, exit 2, before anything is evaluated
+        parser.exit(2, f"{parser.prog}: error: {message}\n")
+
     if args.episodes < 1:
-        parser.error("--episodes must be >= 1")
+        fail("--episodes must be >= 1")
     existing = next(p for p in (args.out, *args.out.parents) if p.exists())
     if not existing.is_dir():
-        parser.error(f"--out {args.out}: {existing} is a file; give a folder (checked before anything is evaluated)")
+        fail(f"--out {args.out}: {existing} is a file; give a folder (checked before anything is evaluated)")
     controllers = default_controllers()
     try:
         for spec in args.model:
@@ -373,7 +377,7 @@ def main(argv: list[str] | None = None) -> None:
             with_randomization=not args.no_randomization,
         )
     except ValueError as exc:
-        parser.error(str(exc))
+        fail(str(exc))
     print(markdown(rows))
     print(f"wrote {args.out}/benchmark.md, episodes.json, episodes.csv" + ("" if args.no_plots else " and plots"))
 

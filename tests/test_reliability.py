@@ -230,6 +230,7 @@ def test_benchmark_out_existing_file_fails_before_evaluating(tmp_path):
         timeout=120,
     )
     assert proc.returncode == 2 and "--out" in proc.stderr and "is a file" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
     assert out.read_text() == "keep me" and time.time() - t0 < 60
 
 
@@ -300,6 +301,21 @@ def test_resume_refuses_a_config_that_changes_the_task(run_dir, tmp_path, capsys
     args = [*SMALL, "--log-dir", str(tmp_path), "--resume", str(ckpt), "--set", "env_kwargs.agent_period=0.02"]
     assert train.main(args) == 2
     assert "agent_period: 0.05 -> 0.02" in capsys.readouterr().err and not any(tmp_path.iterdir())
+
+
+def test_benchmark_refuses_a_mismatched_unit_in_one_line(run_dir, tmp_path):
+    copy = tmp_path / "run"
+    shutil.copytree(run_dir, copy)
+    shutil.copy(copy / "checkpoints" / "latest_replay_buffer.pkl", copy / "final_model_replay_buffer.pkl")
+    proc = subprocess.run(
+        [sys.executable, "-m", "agents.benchmark", "--model", str(copy / "final_model.zip"), "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=120,
+    )
+    assert proc.returncode == 2 and "does not match the manifest" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1 and not (tmp_path / "benchmark.md").exists()
 
 
 def test_resume_from_a_verified_unit_continues(run_dir, tmp_path):
