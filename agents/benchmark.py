@@ -24,7 +24,6 @@ import json
 import math
 import os
 import sys
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,6 +36,7 @@ import yaml
 import cprd_gym
 
 from . import report
+from .persist import atomic_write
 from .report import RANDOMIZED_SUFFIX
 
 EVAL_SEED0 = 1_000_000
@@ -65,29 +65,42 @@ class Controller:
         return action
 
 
-def atomic_write(path: Path, data: str | bytes) -> None:
-    """Write to a temporary file in the same folder, then rename (no half-written results)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    with os.fdopen(fd, "wb") as f:
-        f.write(data.encode() if isinstance(data, str) else data)
-    os.replace(tmp, path)
-
-
 def load_model(path: str | Path) -> Controller:
-    """Load a saved SB3 model; its run folder's ``config.yaml`` gives the algo and env arguments, and a
-    ``vecnormalize.pkl`` beside the model is applied to the observations."""
+    """Load a saved SB3 model with the task formulation it carries (:func:`agents.persist.read_task`);
+    a model saved as a unit is verified against its manifest first and its VecNormalize statistics are
+    applied to the observations. A model without a task of its own needs its run folder's
+    ``config.yaml``; with neither it is refused (``ValueError``)."""
     from .algos import ALGOS
+    from .persist import UnitError, manifest_path, read_task_record, unit_part, verify_unit
 
     path = Path(path)
     if not path.exists() and path.with_suffix(".zip").exists():
         path = path.with_suffix(".zip")
     if not path.is_file():
         raise ValueError(f"--model {path}: no such model file")
+    try:
+        record = read_task_record(path)
+        manifest = verify_unit(path) if manifest_path(path).is_file() else None
+    except UnitError as exc:
+        raise ValueError(f"--model {exc}") from None
     run_dir = next((d for d in (path.parent, path.parent.parent) if (d / "config.yaml").is_file()), None)
-    config = yaml.safe_load((run_dir / "config.yaml").read_text()) if run_dir else {}
-    algo = config.get("algo")
-    candidates = [algo] if algo else list(ALGOS)
+    zoo_dir = path.parent / path.stem  # rl-baselines3-zoo: logs/<algo>/<env>_<n>/<env>.zip and <env>/args.yml
+    if record is not None:
+        env_kwargs, algo = dict(record["env_kwargs"]), record.get("algo")
+    elif run_dir is not None:
+        config = yaml.safe_load((run_dir / "config.yaml").read_text()) or {}
+        env_kwargs, algo = dict(config.get("env_kwargs") or {}), config.get("algo")
+    elif (zoo_dir / "args.yml").is_file():
+        zoo_args = _zoo_yaml(zoo_dir / "args.yml")
+        env_kwargs, algo = dict(zoo_args.get("env_kwargs") or {}), zoo_args.get("algo")
+        run_dir = zoo_dir
+    else:
+        raise ValueError(
+            f"--model {path}: the model carries no task formulation and has no config.yaml in its run folder "
+            "(its action mode, observation set and agent period are unknown); attach one with "
+            "agents.persist.add_task(path, agents.persist.task_record(env_kwargs))"
+        )
+    candidates = [algo] if algo in ALGOS else list(ALGOS)
     model = None
     for name in candidates:
         try:
@@ -99,13 +112,14 @@ def load_model(path: str | Path) -> Controller:
     if model is None:
         raise ValueError(f"--model {path}: not loadable by any of {candidates}")
     ctrl = Controller(
-        f"{algo.upper()} ({path.parent.name}/{path.stem})",
-        model,
-        dict(config.get("env_kwargs", {})),
-        kind="learned",
-        source=str(path),
+        f"{algo.upper()} ({path.parent.name}/{path.stem})", model, env_kwargs, kind="learned", source=str(path)
     )
-    for stats in (path.parent / "vecnormalize.pkl", run_dir / "vecnormalize.pkl" if run_dir else None):
+    if manifest is not None:
+        part = unit_part(path, manifest, "vecnormalize")
+        stats_files = [part] if part is not None else []
+    else:
+        stats_files = [path.parent / "vecnormalize.pkl", run_dir / "vecnormalize.pkl" if run_dir else None]
+    for stats in stats_files:
         if stats is not None and stats.is_file():
             import pickle
 
@@ -113,7 +127,27 @@ def load_model(path: str | Path) -> Controller:
                 vn = pickle.load(f)
             ctrl.obs_mean, ctrl.obs_var, ctrl.clip_obs = vn.obs_rms.mean, vn.obs_rms.var, vn.clip_obs
             break
+    if ctrl.obs_mean is None and record is not None and record.get("normalized"):
+        raise ValueError(f"--model {path}: trained with VecNormalize, but its vecnormalize.pkl is not beside it")
     return ctrl
+
+
+class _ZooLoader(yaml.SafeLoader):
+    """Safe YAML plus the ``OrderedDict`` tag that rl-baselines3-zoo writes into ``args.yml``."""
+
+
+_ZooLoader.add_constructor(
+    "tag:yaml.org,2002:python/object/apply:collections.OrderedDict",
+    lambda loader, node: dict(loader.construct_sequence(node, deep=True)[0]),
+)
+
+
+def _zoo_yaml(path: Path) -> dict:
+    try:
+        data = yaml.load(path.read_text(), Loader=_ZooLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        raise ValueError(f"{path}: not readable ({' '.join(str(exc).split())})") from None
+    return data if isinstance(data, dict) else {}
 
 
 def run_episode(env_id: str, controller: Controller, seed: int, keep_trace: bool = False) -> dict[str, Any]:
@@ -327,10 +361,15 @@ def main(argv: list[str] | None = None) -> None:
         "--no-randomization", action="store_true", help="skip the second pass with the env's domain randomisation"
     )
     args = parser.parse_args(argv)
+
+    def fail(message: str):  # one line, exit 2, before anything is evaluated
+        parser.exit(2, f"{parser.prog}: error: {message}\n")
+
     if args.episodes < 1:
-        parser.error("--episodes must be >= 1")
-    if args.out.exists() and not args.out.is_dir():
-        parser.error(f"--out {args.out}: exists and is not a folder")
+        fail("--episodes must be >= 1")
+    existing = next(p for p in (args.out, *args.out.parents) if p.exists())
+    if not existing.is_dir():
+        fail(f"--out {args.out}: {existing} is a file; give a folder (checked before anything is evaluated)")
     scenarios = tuple(args.scenario or SCENARIO_IDS)
     try:
         controllers = default_controllers(scenarios)
@@ -352,7 +391,7 @@ def main(argv: list[str] | None = None) -> None:
             header=header,
         )
     except ValueError as exc:
-        parser.error(str(exc))
+        fail(str(exc))
     print((args.out / "benchmark.md").read_text())
     print(
         f"wrote {args.out}/benchmark.md, episodes.json, episodes.csv, seeds.csv"
