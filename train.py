@@ -47,7 +47,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
     p = _Parser(prog="train.py", description="Train a residual RL agent on top of the CPR-D PD loop.")
     p.add_argument("--algo", required=True, choices=sorted(ALGOS), help="algorithm")
-    p.add_argument("--env", default="CPRD-v0", help="registered env id (default CPRD-v0)")
+    p.add_argument("--env", default="CPRD-Mix-v0", help="registered env id (default CPRD-Mix-v0, the training mixture)")
     p.add_argument("--timesteps", type=int, default=None, help="total env steps, >= 1 (default: from the config)")
     p.add_argument("--seed", type=int, default=0, help="training seed (env i gets seed + i)")
     p.add_argument("--n-envs", type=int, default=None, help="parallel systems in the batched env, >= 1")
@@ -136,8 +136,16 @@ def resolve_config(args: argparse.Namespace, env_id: str) -> tuple[dict[str, Any
     warnings = validate_config(args.algo, config)
     import gymnasium as gym
 
+    from cprd_gym.mixture import MIXTURES
+
+    members = MIXTURES.get(env_id, (env_id,))
+    if config["n_envs"] < len(members):
+        raise ValueError(
+            f"--n-envs must be >= {len(members)} for {env_id} (one system per member), got {config['n_envs']}"
+        )
     try:  # cheap: builds the task arrays without resetting any episode
-        task_from_env_kwargs(1, {**gym.registry[env_id].kwargs, **(config.get("env_kwargs") or {})})
+        for member in members:
+            task_from_env_kwargs(1, {**gym.registry[member].kwargs, **(config.get("env_kwargs") or {})})
     except (TypeError, ValueError) as exc:
         raise ValueError(f"config key env_kwargs: {exc}") from None
     return config, warnings

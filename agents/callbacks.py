@@ -128,19 +128,19 @@ def classical_levels(eval_env, env_kwargs: dict[str, Any], n_episodes: int) -> d
     number of systems), with the agent's ``env_kwargs`` updated by the controller's own."""
     from stable_baselines3.common.vec_env import VecMonitor
 
-    from cprd_gym.sb3 import CPRDSB3VecEnv
+    from cprd_gym.vector import make_sb3_vec_env
 
     from .enjoy import classical
 
     base = eval_env.unwrapped
-    if not isinstance(base, CPRDSB3VecEnv) or base._fixed_seed is None:
-        raise ValueError("env_kwargs given, so eval_env must be a CPRDSB3VecEnv with fixed_episodes=True")
+    if getattr(base, "fixed_seed", None) is None:
+        raise ValueError("env_kwargs given, so eval_env must be a CPR-D SB3 VecEnv with fixed_episodes=True")
     levels = {}
     for name in CLASSICAL_LEVELS:
         ctrl = classical(name)
         kwargs = {**env_kwargs, **ctrl.env_kwargs}
         env = VecMonitor(
-            CPRDSB3VecEnv(base.env_id, base.num_envs, seed=base._fixed_seed, fixed_episodes=True, **kwargs)
+            make_sb3_vec_env(base.env_id, base.num_envs, seed=base.fixed_seed, fixed_episodes=True, **kwargs)
         )
         levels[name] = mean_rmse(ctrl.policy, env, n_episodes)
         env.close()

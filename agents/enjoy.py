@@ -34,40 +34,36 @@ FPS = 25
 
 
 def load_controller(path: str | Path) -> tuple[Controller, str | None]:
-    """A saved model as a :class:`Controller` with the env arguments it was trained with, and the
-    env id it was trained on (None if unknown). The one place that knows how a model carries its task."""
-    # TODO(issue 12): switch to agents.persist.read_task(path) once models carry their task in the zip.
-    import yaml
+    """A saved model as a :class:`Controller` with the task formulation it carries, and the benchmark
+    scenario to replay it on by default: the one it was trained on, or a training mixture's first
+    member (None if unknown). The one place that knows how a model carries its task."""
+    from cprd_gym.mixture import MIXTURES
 
     from .benchmark import load_model
+    from .persist import read_task_record
 
     ctrl = load_model(path)
-    path = Path(path)
-    for folder in (path.parent, path.parent.parent):
-        if (folder / "config.yaml").is_file():
-            return ctrl, (yaml.safe_load((folder / "config.yaml").read_text()) or {}).get("env")
-    return ctrl, None
+    record = read_task_record(path) or {}
+    trained_on = record.get("trained_on")
+    if trained_on is None:
+        import yaml
+
+        path = Path(path)
+        for folder in (path.parent, path.parent.parent):
+            if (folder / "config.yaml").is_file():
+                trained_on = (yaml.safe_load((folder / "config.yaml").read_text()) or {}).get("env")
+                break
+    return ctrl, MIXTURES.get(trained_on, (trained_on,))[0]
 
 
 def classical(name: str, scenario: str | None = None) -> Controller:
-    """A classical controller by name (``CONTROLLERS``), with the benchmark's one-tuning gains."""
+    """A classical controller by name (``CONTROLLERS``), with the benchmark's one-tuning gains
+    (``scenario`` None) or those tuned for ``scenario``."""
+    from .classical import classical_controller
+
     if name not in CONTROLLERS:
         raise ValueError(f"--controller must be one of {list(CONTROLLERS)}, got {name!r}")
-    try:
-        from .classical import classical_controller
-    except ImportError:
-        classical_controller = None
-    if classical_controller is not None:
-        return classical_controller(name, None)
-    # TODO(agents.classical): remove this fallback once agents.classical.classical_controller is merged.
-    from .pd import CartesianIntegralPolicy, PDFeedforwardPolicy, PDPolicy
-
-    if name == "PD":
-        return Controller(name, PDPolicy(), {})
-    if name == "PD+FF":
-        return Controller(name, PDFeedforwardPolicy(), {"feedforward": True})
-    kwargs: dict[str, Any] = {"action_mode": "cartesian"} | ({"feedforward": True} if name == "PD+FF+I" else {})
-    return Controller(name, CartesianIntegralPolicy(gain=5.0, name=name), kwargs)
+    return classical_controller(name, scenario)
 
 
 def pd_twin(ctrl: Controller) -> Controller:

@@ -26,8 +26,9 @@ import numpy as np
 from .benchmark import Controller, atomic_write
 
 ACTION_MEANING = {
-    "integral": "per axis, gain k = integral_gain * max(a, 0) [1/s] of an integral loop on the measured Cartesian "
-    "error: d(dp)/dt = -k e, |dp| <= bound [m]; the PD's motor reference gets J_d(p_ref) dp",
+    "integral": "per axis, gain k [1/s] of an integral loop on the measured Cartesian error: d(dp)/dt = -k e, "
+    "|dp| <= bound [m]; the PD's motor reference gets J_d(p_ref) dp; k = integral_gain * max(a, 0) (integral_map "
+    "linear) or integral_gain * exp(integral_log_range * (a - 1)) (integral_map log)",
     "cartesian": "per axis, rate of the Cartesian reference offset dp: d(dp)/dt = a * cartesian_rate [m/s], "
     "|dp| <= bound [m]; the PD's motor reference gets J_d(p_ref) dp",
     "setpoint": "motor-angle residual / bound, filtered with alpha per period, added to theta^o [rad]",
@@ -65,13 +66,14 @@ def policy_module(ctrl: Controller):
 def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
     """The conventions a rig must follow (see the module docstring), as plain JSON-able values."""
     import cprd_gym
-    from cprd_gym.core import OBS_FIELDS, OBSERVATION_SETS, PRIVILEGED_FIELD, task_from_env_kwargs
+    from cprd_gym.core import CONTEXT_FIELDS, OBS_FIELDS, OBSERVATION_SETS, PRIVILEGED_FIELD, task_from_env_kwargs
     from cprd_gym.kernel import CFG, OBS_CLIP
 
     kwargs = {"scenario": cprd_gym.ENV_IDS[env_id], **ctrl.env_kwargs}
     task = task_from_env_kwargs(1, kwargs)
     chosen = OBSERVATION_SETS[task.observe]
     fields = [f for f in OBS_FIELDS if f[0] in chosen] + ([PRIVILEGED_FIELD] if task.privileged else [])
+    fields += list(CONTEXT_FIELDS) if task.with_context else []  # the task layer appends them last
     prm = task.scenario.params
     return {
         "observation": {
@@ -90,6 +92,8 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
             "bound_unit": {"setpoint": "rad", "voltage": "V"}.get(task.action_mode, "m"),
             "cartesian_rate": task.cartesian_rate,
             "integral_gain": float(task.cfg[CFG["integral_gain"]]),
+            "integral_map": task.integral_map,
+            "integral_log_range": float(task.cfg[CFG["integral_log_range"]]),
             "alpha": task.alpha,
         },
         "agent_period": task.agent_period,

@@ -39,6 +39,7 @@ TASK_KEYS = (
     "cartesian_bound",
     "cartesian_rate",
     "integral_gain",
+    "integral_map",
     "residual_smoothing",
     "feedforward",
 )

@@ -41,6 +41,8 @@ class RigSpec:
     :param agent_period: seconds between two policy calls.
     :param cartesian_rate: offset rate at action 1 in ``cartesian`` mode [m/s].
     :param integral_gain: largest integral gain in ``integral`` mode [1/s].
+    :param integral_log_range: 0 for the linear gain map k = integral_gain max(a, 0); > 0 for the log map
+        k = integral_gain exp(integral_log_range (a - 1)).
     :param alpha: filter coefficient of ``setpoint`` / ``voltage`` modes (1 = no filter).
     :param extra: every other metadata entry (env id and arguments, PD gains, u_max, ...).
     """
@@ -54,6 +56,7 @@ class RigSpec:
     integral_gain: float
     alpha: float
     extra: dict = field(default_factory=dict)
+    integral_log_range: float = 0.0
 
     @property
     def obs_dim(self) -> int:
@@ -83,6 +86,7 @@ class RigSpec:
             integral_gain=float(action["integral_gain"]),
             alpha=float(action["alpha"]),
             extra=meta,
+            integral_log_range=float(action.get("integral_log_range", 0.0)),
         )
 
     @classmethod
@@ -166,6 +170,43 @@ def build_observation(fields: Mapping[str, np.ndarray], spec: RigSpec) -> np.nda
     return np.clip(obs, -spec.clip, spec.clip).astype(np.float32)
 
 
+class ContextFilter:
+    """The context fields (``error_trend``, ``error_roughness``) of observation sets that have them:
+    the camera error as the policy observes it (scaled and clipped), low-passed over CONTEXT_TAU, and
+    the RMS of its change per period, low-passed the same way (``cprd_gym.core.TaskBatch``).
+
+    Call :meth:`reset` with the first period's ``pos_error`` [m], then :meth:`update` with each later
+    period's, before building the observation; the returned fields are in metres.
+    """
+
+    def __init__(self, spec: RigSpec) -> None:
+        from cprd_gym.core import CONTEXT_TAU
+
+        self.scale = next(float(f["scale"]) for f in spec.fields if f["name"] == "error_trend")
+        self.clip = spec.clip
+        self.alpha = spec.agent_period / (CONTEXT_TAU + spec.agent_period)
+        self.reset(np.zeros(3))
+
+    def _observed(self, pos_error: np.ndarray) -> np.ndarray:
+        return np.clip(np.asarray(pos_error, dtype=np.float64) / self.scale, -self.clip, self.clip)
+
+    def reset(self, pos_error: np.ndarray) -> dict[str, np.ndarray]:
+        self.trend = np.zeros(3)
+        self.roughness_sq = np.zeros(3)
+        self.last = self._observed(pos_error)
+        return self.fields()
+
+    def update(self, pos_error: np.ndarray) -> dict[str, np.ndarray]:
+        error = self._observed(pos_error)
+        self.trend += self.alpha * (error - self.trend)
+        self.roughness_sq += self.alpha * ((error - self.last) ** 2 - self.roughness_sq)
+        self.last = error
+        return self.fields()
+
+    def fields(self) -> dict[str, np.ndarray]:
+        return {"error_trend": self.trend * self.scale, "error_roughness": np.sqrt(self.roughness_sq) * self.scale}
+
+
 class ResidualLoop:
     """The loop an action drives, per agent period (``cprd_gym.kernel._task_step``, one system).
 
@@ -213,7 +254,10 @@ class ResidualLoop:
         elif spec.action_mode == "integral":
             # the gain is never negative: no action turns the loop into positive feedback
             error = np.asarray(observation, dtype=np.float64)[self.pos_error] * self._pos_scale
-            gain = spec.integral_gain * np.maximum(a, 0.0)
+            if spec.integral_log_range > 0:
+                gain = spec.integral_gain * np.exp(spec.integral_log_range * (a - 1.0))
+            else:
+                gain = spec.integral_gain * np.maximum(a, 0.0)
             new = np.clip(self.residual - gain * error * spec.agent_period / spec.bound, -1.0, 1.0)
         elif spec.action_mode in ("setpoint", "voltage"):
             new = self.residual + spec.alpha * (a - self.residual)

@@ -15,10 +15,14 @@ default:
   action_noise: {type: normal, sigma: 0.03}
   policy_kwargs:
     net_arch: [256, 256]
-  env_kwargs:             # as sac/td3/ppo (README, "What mattered"); not benchmarked separately
+  env_kwargs:             # the default formulation (cprd_gym.tasks.DEFAULT_FORMULATION; tuned with SAC only)
     action_mode: integral
-    observe: errors
+    observe: errors_context
     agent_period: 0.05
+    feedforward: true
+    reward: pd_relative
+    reward_weights:
+      error_scale: 0.0002
   eval_freq: 10000
   eval_episodes: 4
   checkpoint_freq: 20000

@@ -16,10 +16,14 @@ default:
     net_arch: [256, 256]
     log_std_init: -1.5     # std 0.22 (+-2 /s of gain): at -3 it stayed near PD (measured)
   normalize: false
-  env_kwargs:             # the task formulation that made learning work (README, "What mattered")
-    action_mode: integral  # the action is the gain (>= 0) of a Cartesian integral loop: bounded damage
-    observe: errors        # no reference position / PD command / saturation / phase: transfers across tasks
-    agent_period: 0.05     # 20 Hz decisions: 5x more episodes per step budget, shorter credit assignment
+  env_kwargs:             # the default formulation (cprd_gym.tasks.DEFAULT_FORMULATION; tuned with SAC only)
+    action_mode: integral
+    observe: errors_context
+    agent_period: 0.05
+    feedforward: true
+    reward: pd_relative
+    reward_weights:
+      error_scale: 0.0002
   eval_freq: 40000
   eval_episodes: 4
   checkpoint_freq: 40000

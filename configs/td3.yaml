@@ -16,10 +16,14 @@ default:
   action_noise: {type: normal, sigma: 0.03}
   policy_kwargs:
     net_arch: [256, 256]
-  env_kwargs:             # the task formulation that made learning work (README, "What mattered")
-    action_mode: integral  # the action is the gain (>= 0) of a Cartesian integral loop: bounded damage
-    observe: errors        # no reference position / PD command / saturation / phase: transfers across tasks
-    agent_period: 0.05     # 20 Hz decisions: 5x more episodes per step budget, shorter credit assignment
+  env_kwargs:             # the default formulation (cprd_gym.tasks.DEFAULT_FORMULATION; tuned with SAC only)
+    action_mode: integral
+    observe: errors_context
+    agent_period: 0.05
+    feedforward: true
+    reward: pd_relative
+    reward_weights:
+      error_scale: 0.0002
   eval_freq: 10000
   eval_episodes: 4
   checkpoint_freq: 20000

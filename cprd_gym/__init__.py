@@ -33,15 +33,28 @@ def _register() -> None:
             kwargs={"scenario": key},
         )
     from .mixture import MIXTURES
+    from .tasks import DEFAULT_FORMULATION, TASK_IDS
 
+    period = DEFAULT_FORMULATION["agent_period"]
     for env_id, members in MIXTURES.items():
         if env_id not in gym.registry:
-            steps = max(gym.registry[m].max_episode_steps for m in members)
+            steps = max(round(SCENARIOS[gym.registry[m].kwargs["scenario"]].duration / period) for m in members)
             gym.register(
                 id=env_id,
                 entry_point="cprd_gym.mixture:CPRDMixtureEnv",
+                vector_entry_point=None,
                 max_episode_steps=steps,
-                kwargs={"members": members},
+                kwargs={"members": members, **DEFAULT_FORMULATION},
+            )
+    for env_id, scenario_id in TASK_IDS.items():
+        if env_id not in gym.registry:
+            key = ENV_IDS[scenario_id]
+            gym.register(
+                id=env_id,
+                entry_point="cprd_gym.env:CPRDEnv",
+                vector_entry_point="cprd_gym.vector:CPRDVectorEnv",
+                max_episode_steps=round(SCENARIOS[key].duration / period),
+                kwargs={"scenario": key, **DEFAULT_FORMULATION},
             )
 
 

@@ -18,7 +18,6 @@ from . import kernel as K
 from .disturbances import GUST_DT
 from .dynamics import ideal_voltage_along
 from .kernel import (
-    OBS_CLIP,
     _S_STATUS,
     _S_STEP,
     CFG,
@@ -33,6 +32,7 @@ from .kernel import (
     E_WIND,
     MEM,
     MEM_WIDTH,
+    OBS_CLIP,
     _observe,
     _task_step,
 )
@@ -41,6 +41,10 @@ from .scenarios import SCENARIOS, Episode, Randomization, Scenario, draw_episode
 from .simulator import Safety, build_system
 
 ACTION_MODES = ("cartesian", "integral", "setpoint", "voltage")
+INTEGRAL_MAPS = ("linear", "log")
+# log map of the integral mode: k = integral_gain * exp(INTEGRAL_LOG_RANGE (a - 1)), so a = -1, 0, 1 give
+# integral_gain / 400, / 20 and x 1 (0.05, 1 and 20 /s for integral_gain = 20)
+INTEGRAL_LOG_RANGE = 0.5 * math.log(400.0)
 MODE_CODES = {
     "cartesian": K.MODE_CARTESIAN,
     "integral": K.MODE_INTEGRAL,
@@ -181,6 +185,10 @@ class TaskBatch:
         action, however far outside the training distribution, turns the outer loop into positive
         feedback (measured: with a signed gain, PPO trained on CPRD-v0 answered Paper1 with negative
         gains, 73x PD's error).
+    :param integral_map: how the ``integral`` mode maps an action to a gain: ``"linear"``
+        (k = integral_gain * max(a, 0), above) or ``"log"`` (k = integral_gain * exp(3.0 (a - 1)), from
+        integral_gain / 400 at a = -1 through integral_gain / 20 at a = 0 to integral_gain at a = 1:
+        no dead zone, so every action moves the gain, and relative steps of the gain are equally cheap).
     :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
     :param weights: :class:`RewardWeights`.
     :param privileged: observe the wind force.
@@ -204,6 +212,7 @@ class TaskBatch:
         cartesian_bound: float = 1.0,
         cartesian_rate: float = 0.3,
         integral_gain: float = 10.0,
+        integral_map: str = "linear",
         reward: str = "tracking",
         weights: RewardWeights | None = None,
         privileged: bool = False,
@@ -247,6 +256,8 @@ class TaskBatch:
         n_sub = round(agent_period / dt)
         if not (agent_period > 0 and n_sub >= 1 and abs(n_sub * dt - agent_period) < 1e-9 * max(agent_period, 1.0)):
             raise ValueError(f"agent_period must be a positive whole multiple of dt = {dt} s, got {agent_period!r}")
+        if integral_map not in INTEGRAL_MAPS:
+            raise ValueError(f"integral_map must be one of {INTEGRAL_MAPS}, got {integral_map!r}")
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
         if reward not in REWARD_MODES:
@@ -336,6 +347,8 @@ class TaskBatch:
         self.cfg[CFG["weights"]] = (w.tracking, w.error_scale, w.effort, w.rate, w.saturation, w.failure)
         self.cfg[CFG["cartesian_rate"]] = self.cartesian_rate
         self.cfg[CFG["integral_gain"]] = float(integral_gain)
+        self.integral_map = integral_map
+        self.cfg[CFG["integral_log_range"]] = INTEGRAL_LOG_RANGE if integral_map == "log" else 0.0
         self.episodes: list[Episode | None] = [None] * num
         self.clipped = np.zeros(num, dtype=np.int64)
 

@@ -111,7 +111,7 @@ class CPRDEnv(gym.Env):
     ## Arguments
     ``gymnasium.make("cprd_gym:CPRD-v0", scenario=..., agent_period=0.01, action_mode="cartesian",
     setpoint_bound=None, voltage_bound=5.0, residual_smoothing=0.03, cartesian_bound=1.0,
-    cartesian_rate=0.3, integral_gain=10.0, reward="tracking",
+    cartesian_rate=0.3, integral_gain=10.0, integral_map="linear", reward="tracking",
     reward_weights=None, privileged=False, feedforward=None, randomize=None, observe="full",
     render_mode=None)``; see
     :class:`cprd_gym.core.TaskBatch` for their meaning (``feedforward=True`` turns the inner loop into
@@ -141,6 +141,7 @@ class CPRDEnv(gym.Env):
         cartesian_bound: float = 1.0,
         cartesian_rate: float = 0.3,
         integral_gain: float = 10.0,
+        integral_map: str = "linear",
         reward: str = "tracking",
         reward_weights: dict[str, float] | None = None,
         privileged: bool = False,
@@ -163,6 +164,7 @@ class CPRDEnv(gym.Env):
                 "cartesian_bound": cartesian_bound,
                 "cartesian_rate": cartesian_rate,
                 "integral_gain": integral_gain,
+                "integral_map": integral_map,
                 "reward": reward,
                 "reward_weights": reward_weights,
                 "privileged": privileged,

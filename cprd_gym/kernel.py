@@ -877,6 +877,7 @@ CFG, CFG_WIDTH = _layout(
     ("weights", 6),
     ("cartesian_rate", 1),
     ("integral_gain", 1),
+    ("integral_log_range", 1),
 )
 
 
@@ -918,7 +919,10 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
             elif mode == MODE_INTEGRAL:
                 # the action sets the gain of an integral loop on the camera error the agent just saw;
                 # never negative (positive feedback), so no action can destabilise the outer loop
-                gain = cfg[20] * max(a, 0.0)
+                if cfg[21] > 0.0:  # log map: k = integral_gain * exp(range (a - 1)), no dead zone
+                    gain = cfg[20] * math.exp(cfg[21] * (a - 1.0))
+                else:
+                    gain = cfg[20] * max(a, 0.0)
                 new = min(1.0, max(-1.0, res - gain * obs[b, k] * E_POS * period / cfg[10 + k]))
             else:
                 new = res + alpha * (a - res)

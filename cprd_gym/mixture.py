@@ -2,9 +2,11 @@
 paper's two fixed Examples is out of distribution for an agent trained on it.
 
 A mixture id is a **training task**, not a benchmark scenario: the benchmark still reports the five
-scenarios one by one. ``CPRD-Mix-v0`` mixes ``CPRD-v0`` (calibration error: integral action pays),
-``CPRD-Saturating-v0`` (fast moves at an 8 V limit: it hurts) and ``CPRD-Elastic-v0`` (elastic ropes,
-sway and slack: high gains lose the carrier). The paper's Examples stay out of training.
+scenarios one by one. It is registered with the default training formulation
+(:data:`cprd_gym.tasks.DEFAULT_FORMULATION`). ``CPRD-Mix-v0`` mixes ``CPRD-v0`` (calibration error:
+integral action pays), ``CPRD-Saturating-v0`` (fast moves at an 8 V limit: it hurts) and
+``CPRD-Elastic-v0`` (elastic ropes, sway and slack: high gains lose the carrier). The paper's
+Examples stay out of training.
 
 * :class:`CPRDMixtureEnv` (``gymnasium.make("cprd_gym:CPRD-Mix-v0")``) draws the member scenario of
   each episode from ``np_random`` (uniformly) and reports it in ``info["scenario"]``.
@@ -96,6 +98,8 @@ class MixtureSB3VecEnv(VecEnv):
         from .sb3 import CPRDSB3VecEnv
 
         members = members_of(env_id)
+        registered = {k: v for k, v in gym.registry[env_id.split(":")[-1]].kwargs.items() if k != "members"}
+        kwargs = {**registered, **kwargs}  # the mixture id's formulation, then the caller's arguments
         if n_envs < len(members):
             raise ValueError(f"n_envs must be >= {len(members)} (one per member of {env_id}), got {n_envs}")
         counts = split(n_envs, len(members))
@@ -105,6 +109,7 @@ class MixtureSB3VecEnv(VecEnv):
             for m, c, o in zip(members, counts, offsets, strict=True)
         ]
         self.env_id = env_id.split(":")[-1]
+        self.fixed_seed = seed if fixed_episodes else None  # the seed every reset() returns to
         self.members = members
         self.bounds = [(int(o), int(o) + c) for o, c in zip(offsets, counts, strict=True)]
         self.task = self.parts[0].task  # the formulation (every member has the same)

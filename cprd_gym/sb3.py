@@ -53,13 +53,13 @@ class CPRDSB3VecEnv(VecEnv):
         self._has_reset = False
         if fixed_episodes and seed is None:
             raise ValueError("fixed_episodes=True needs a seed")
-        self._fixed_seed = seed if fixed_episodes else None
+        self.fixed_seed = seed if fixed_episodes else None
         if seed is not None:
             self.seed(seed)
 
     def reset(self):
-        if self._fixed_seed is not None:
-            self.seed(self._fixed_seed)
+        if self.fixed_seed is not None:
+            self.seed(self.fixed_seed)
         if self._seeds[0] is not None:  # set by VecEnv.seed(): sub-env i gets seed + i
             self._rngs = [seeding.np_random(s)[0] for s in self._seeds]
             self._reset_seeds()

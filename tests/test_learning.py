@@ -82,3 +82,21 @@ def test_training_is_reproducible_with_the_same_seed_and_threads(tmp_path):
         assert torch.equal(state_a[key], state_b[key]), key
     untrained = smoke(tmp_path, "c", steps=30).policy.state_dict()  # stops before learning_starts
     assert any(not torch.equal(state_a[k], untrained[k]) for k in state_a)  # gradient steps changed the weights
+
+
+def test_registered_task_ids_carry_the_default_training_formulation():
+    import yaml
+
+    from cprd_gym.tasks import DEFAULT_FORMULATION, TASK_IDS
+
+    config = yaml.safe_load((train.CONFIG_DIR / "sac.yaml").read_text())["default"]
+    assert config["env_kwargs"] == DEFAULT_FORMULATION  # what `python train.py --algo sac` trains
+    assert train.parse_args(["--algo", "sac"]).env == "CPRD-Mix-v0"
+    for env_id in (*TASK_IDS, "CPRD-Mix-v0"):
+        spec = gym.registry[env_id]
+        assert {k: spec.kwargs[k] for k in DEFAULT_FORMULATION} == DEFAULT_FORMULATION
+        env = gym.make(env_id)
+        assert env.observation_space.shape == (33,)
+        assert spec.max_episode_steps * DEFAULT_FORMULATION["agent_period"] == pytest.approx(
+            env.unwrapped.envs[0].scenario.duration if env_id == "CPRD-Mix-v0" else env.unwrapped.scenario.duration
+        )

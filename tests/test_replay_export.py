@@ -271,3 +271,29 @@ def test_rig_loop_other_action_modes(mode):
     env = gym.make("CPRD-v0", **kwargs)
     env.unwrapped.task.max_steps = 60
     assert drive(env, rig.ResidualLoop(spec), spec, lambda obs: rng.uniform(-1.2, 1.2, 3), seed=1) == 60
+
+
+def test_rig_loop_and_context_filter_reproduce_the_default_formulation():
+    """integral mode with the log gain map and the context fields (the default training formulation)."""
+    kwargs = {"action_mode": "integral", "integral_map": "log", "observe": "errors_context", "agent_period": 0.05,
+              "feedforward": True}  # fmt: skip
+    meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), "CPRD-v0")
+    spec = rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in meta.items()})
+    assert spec.integral_log_range > 0 and [f["name"] for f in spec.fields][-2:] == ["error_trend", "error_roughness"]
+    rng = np.random.default_rng(3)
+    env = gym.make("CPRD-v0", **kwargs)
+    obs_env, _ = env.reset(seed=2)
+    task = env.unwrapped.task
+    loop, context = rig.ResidualLoop(spec), rig.ContextFilter(spec)
+    fields = env_fields(env)
+    fields |= context.reset(fields["pos_error"])
+    for _ in range(60):
+        obs = rig.build_observation(fields, spec)
+        np.testing.assert_allclose(obs, obs_env, atol=2e-6, rtol=0)
+        action = rng.uniform(-1.0, 1.0, 3)
+        loop.step(action, obs, model_jacobian(env))
+        obs_env, *_ = env.step(action)
+        np.testing.assert_allclose(loop.residual, task.residual[0], atol=1e-9, rtol=0)
+        fields = env_fields(env)
+        fields |= context.update(fields["pos_error"])
+    assert np.abs(task.residual[0]).max() > 1e-5

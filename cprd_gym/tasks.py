@@ -1,0 +1,31 @@
+"""The benchmark's learned-control task, registered so that a third party gets what the tables report.
+
+The scenario ids (``CPRD-v0`` ...) keep the env's own defaults (PD inner loop, ``cartesian`` action
+mode, 10 ms, full observation), on which ``agents.benchmark`` evaluates every controller with the
+arguments that controller declares. The **default training formulation** of ``configs/sac.yaml``
+(``DEFAULT_FORMULATION``: integral action with the gain as the action on top of PD + feedforward, the
+``errors_context`` observation, 50 ms agent period, reward relative to that PD + feedforward) is
+registered as its own ids: ``CPRD-Mix-v0`` (the training mixture) and, per benchmark scenario,
+``TASK_IDS`` (``CPRD-Gain-v0``, ``CPRD-Paper1-Gain-v0`` ...). A zero action there is PD + u^o.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+DEFAULT_FORMULATION: dict[str, Any] = {
+    "action_mode": "integral",
+    "observe": "errors_context",
+    "agent_period": 0.05,
+    "feedforward": True,
+    "reward": "pd_relative",
+    "reward_weights": {"error_scale": 0.0002},
+}
+
+TASK_IDS: dict[str, str] = {
+    "CPRD-Gain-v0": "CPRD-v0",
+    "CPRD-Paper1-Gain-v0": "CPRD-Paper1-v0",
+    "CPRD-Paper2-Gain-v0": "CPRD-Paper2-v0",
+    "CPRD-Saturating-Gain-v0": "CPRD-Saturating-v0",
+    "CPRD-Elastic-Gain-v0": "CPRD-Elastic-v0",
+}
