@@ -3,14 +3,15 @@
 ``python -m agents.benchmark [--model [LABEL=]PATH_OR_GLOB ...] [--episodes N] [--out DIR]`` evaluates
 the classical ladder (PD, PD+FF, PD+I, PD+FF+I with the integral gains of
 ``configs/classical_gains.yaml``: one tuning for all scenarios, and one per scenario) and every
-given model on each benchmark scenario with fixed evaluation seeds (1_000_000 + i, disjoint from
-training seeds and from the gain sweep's). Every controller sees the same episodes: the seed fixes
-the reference, the plant, the calibration error, the wind realisation and the sensor noise before
-any action is taken. Several models under one label (``--model "SAC=runs/*__sac__*/best/best_model.zip"``)
-are the training seeds of that label: each is scored on its own, and the report gives the median and
-IQM over them (:mod:`agents.report`). Every controller is evaluated twice: as the scenario defines
-it, and with the env's domain randomisation (``randomize=True``; rows marked ``[rand]``, compared
-with ``PD [rand]``); ``--no-randomization`` skips the second.
+given model on each benchmark scenario with fixed evaluation seeds (3_000_000 + i, disjoint from
+training seeds, the gain sweep's, the tuning seeds and the seeds candidate formulations were
+compared on). Every controller sees the same episodes: the seed fixes the reference, the plant, the
+calibration error, the wind realisation and the sensor noise before any action is taken. Several
+models under one label (``--model "SAC=runs/*__sac__*/best/best_model.zip"``) are the training
+seeds of that label: each is scored on its own, and the report gives the median and IQM over them
+(:mod:`agents.report`). Every controller is evaluated twice: as the scenario defines it, and with
+the env's domain randomisation (``randomize=True``; rows marked ``[rand]``, compared with
+``PD [rand]``); ``--no-randomization`` skips the second.
 """
 
 from __future__ import annotations
@@ -39,7 +40,9 @@ from . import report
 from .persist import atomic_write
 from .report import RANDOMIZED_SUFFIX
 
-EVAL_SEED0 = 1_000_000
+# 1_000_000 + i were the evaluation seeds until 2026-12-15; this session compared candidate training
+# formulations on them, so they became validation seeds and the benchmark moved to a fresh range.
+EVAL_SEED0 = 3_000_000
 SCENARIO_IDS = tuple(cprd_gym.ENV_IDS)
 
 

@@ -30,7 +30,7 @@ from .pd import CartesianIntegralPolicy, PDFeedforwardPolicy, PDPolicy
 KINDS = ("PD", "PD+FF", "PD+I", "PD+FF+I")
 INTEGRAL_KINDS = ("PD+I", "PD+FF+I")
 GAINS_FILE = Path(__file__).resolve().parent.parent / "configs" / "classical_gains.yaml"
-SWEEP_SEED0 = 0  # training seeds: the benchmark evaluates on 1_000_000 + i, the eval callback on 500_000 + seed
+SWEEP_SEED0 = 0  # training seeds: the benchmark evaluates on 3_000_000 + i, the eval callback on 500_000 + seed
 SWEEP_GAINS = (0.5, 1.0, 2.0, 3.0, 5.0, 10.0, 20.0, 40.0, 80.0)
 
 

@@ -26,10 +26,10 @@ import numpy as np
 
 import cprd_gym
 
-from .benchmark import Controller
+from .benchmark import EVAL_SEED0, Controller
 
 CONTROLLERS = ("PD", "PD+FF", "PD+I", "PD+FF+I")
-DEFAULT_SEED = 1_000_000  # the benchmark's first evaluation seed (disjoint from training seeds)
+DEFAULT_SEED = EVAL_SEED0  # the benchmark's first evaluation seed (disjoint from training seeds)
 FPS = 25
 
 

@@ -11,7 +11,7 @@ Objective (minimised): the mean over ``--episodes`` evaluation episodes of the a
 PD's RMSE on the same episode, at the trial's last evaluation (at the end of training, as rl-zoo3 does:
 an early evaluation of a zero-initialised residual equals PD and would hide a configuration that
 diverges). The tuning episodes use seeds ``2_000_000 + i``: disjoint from the benchmark's
-(``1_000_000 + i``), from training (``seed + i``) and from ``train.py``'s evaluation callback
+(``3_000_000 + i``), from training (``seed + i``) and from ``train.py``'s evaluation callback
 (``500_000 + seed``), so a tuned configuration is never selected on the episodes it is reported on.
 
 The storage works as in :mod:`agents.study` (SQLite by default, PostgreSQL for several machines; every

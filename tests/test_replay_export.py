@@ -57,7 +57,7 @@ def test_enjoy_pd_video_has_one_frame_per_25th_second(tmp_path, capsys):
     assert frames.shape == (100, 720, 1280, 3)  # 4 s at 25 frames/s
     assert frames[0].std() > 10 and np.abs(frames[0].astype(int) - frames[-1]).mean() > 0.1
     out = capsys.readouterr().out
-    assert "| 1000000 |" in out and "RMSE / PD" in out
+    assert "| 3000000 |" in out and "RMSE / PD" in out
 
 
 def test_enjoy_model_video_and_metrics(run_dir, tmp_path, capsys):
