@@ -399,8 +399,8 @@ def test_the_schema_covers_every_config_key_and_algorithm_argument():
         for name in inspect.signature(cls.__init__).parameters:
             if name not in ("self", "env"):
                 assert algo in SCHEMA.get(name, {}), f"{algo}.{name} has no schema entry"
-    for path in sorted((ROOT / "configs").glob("*.yaml")):
-        algo = path.stem
+    for algo in ALGOS:  # configs/<algo>.yaml (configs/ also holds the classical gains, which is no algo config)
+        path = ROOT / "configs" / f"{algo}.yaml"
         data = yaml.safe_load(path.read_text())
         for entry in data.values():
             for key in entry:
