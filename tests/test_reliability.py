@@ -137,13 +137,13 @@ def test_a_model_moved_out_of_its_run_folder_keeps_its_task(run_dir, tmp_path):
     moved = tmp_path / "model.zip"
     shutil.copy(run_dir / "final_model.zip", moved)
     task = persist.read_task(moved)
-    assert task["action_mode"] == "integral" and task["observe"] == "errors" and task["agent_period"] == 0.05
+    assert task["action_mode"] == "integral" and task["observe"] == "errors_context" and task["agent_period"] == 0.05
     assert set(task) == set(persist.TASK_KEYS)
     ctrl = load_model(moved)
     assert ctrl.env_kwargs == task
     env = gym.make("CPRD-v0", **ctrl.env_kwargs)  # evaluated on another scenario with its own interface
     obs, _ = env.reset(seed=0)
-    assert obs.shape == ctrl.policy.observation_space.shape == (24,) and ctrl.act(obs).shape == (3,)
+    assert obs.shape == ctrl.policy.observation_space.shape == (33,) and ctrl.act(obs).shape == (3,)
 
 
 def test_a_zip_without_task_or_config_is_refused(tmp_path):

@@ -65,11 +65,12 @@ def test_enjoy_model_video_and_metrics(run_dir, tmp_path, capsys):
     assert enjoy.main(["--model", str(run_dir / "final_model.zip"), "--episodes", "2", "--video", str(video)]) == 0
     frames = imageio.imread(video)
     assert frames.shape[0] == 2 * 100  # two 4 s episodes at 25 frames/s (the model decides every 50 ms)
-    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| 100000")]
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| 300000")]
     assert len(rows) == 2
     cells = rows[0].strip("|").split("|")
     mine, pd, ratio = float(cells[1]), float(cells[6]), float(cells[11])
-    assert mine > 0 and pd > 0 and ratio == pytest.approx(mine / pd, rel=0.02)
+    rounding = 0.006 * (1 / pd + mine / pd**2)  # the table prints RMSE to 0.01 mm
+    assert mine > 0 and pd > 0 and ratio == pytest.approx(mine / pd, abs=rounding)
 
 
 @pytest.mark.parametrize(
@@ -175,7 +176,7 @@ def test_onnx_matches_sb3_predict_on_real_observations(run_dir, onnx_file):
 def test_onnx_metadata_states_the_rig_conventions(run_dir, onnx_file):
     spec = rig.RigSpec.from_onnx(str(onnx_file))
     assert [f["name"] for f in spec.fields][:2] == ["pos_error", "vel_error"]
-    assert spec.obs_dim == 24 and spec.action_mode == "integral" and spec.agent_period == pytest.approx(0.05)
+    assert spec.obs_dim == 33 and spec.action_mode == "integral" and spec.agent_period == pytest.approx(0.05)
     assert spec.fields[0]["unit"] == "m" and spec.fields[0]["scale"] == 0.01 and spec.clip == 10.0
     assert spec.extra["pd"]["K_lp"] == 4200.0 and spec.extra["env_id"] == SCENARIO
 
@@ -226,15 +227,20 @@ def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int) -> 
     obs_env, _ = env.reset(seed=seed)
     task = env.unwrapped.task
     loop.reset()
+    context = rig.ContextFilter(spec) if "error_trend" in [f["name"] for f in spec.fields] else None
+    fields = env_fields(env)
+    fields |= context.reset(fields["pos_error"]) if context else {}
     done, steps = False, 0
     while not done:
-        obs = rig.build_observation(env_fields(env), spec)
+        obs = rig.build_observation(fields, spec)
         np.testing.assert_allclose(obs, obs_env, atol=2e-6, rtol=0)
         action = policy(obs)
         jac = model_jacobian(env) if spec.action_mode in ("integral", "cartesian") else None
         loop.step(action, obs, jac)
         obs_env, _, terminated, truncated, _ = env.step(action)
         done = terminated or truncated
+        fields = env_fields(env)
+        fields |= context.update(fields["pos_error"]) if context else {}
         np.testing.assert_allclose(loop.residual, task.residual[0], atol=1e-9, rtol=0)
         if spec.action_mode == "voltage":
             np.testing.assert_allclose(loop.voltage_offset, task.du[0], atol=1e-9, rtol=0)

@@ -44,7 +44,10 @@ def test_train_smoke_run_writes_model_config_command_and_benchmark(algo, tmp_pat
     assert (run_dir / "benchmark" / "benchmark.md").read_text().count("|") > 10
     assert (run_dir / "benchmark" / "episodes.json").is_file()
     ctrl = load_model(run_dir / "final_model.zip")
-    assert config["env_kwargs"].items() <= ctrl.env_kwargs.items()  # evaluated with the env arguments it trained with
+    from agents.persist import TASK_KEYS
+
+    interface = {k: v for k, v in config["env_kwargs"].items() if k in TASK_KEYS}  # not the reward settings
+    assert all(ctrl.env_kwargs[k] == v for k, v in interface.items())  # evaluated with the task it trained with
     if algo == "ppo":  # trained with VecNormalize: its statistics are saved and used for evaluation
         assert (run_dir / "vecnormalize.pkl").is_file() and ctrl.obs_mean is not None
 
