@@ -37,6 +37,7 @@ class CPRDEnv(gym.Env):
     |---|---|---|---|
     | ``cartesian`` (default) | rate of an offset dp of p^o, a * 0.3 m/s | J_model(p^o) dp added to theta^o | 1 m |
     | ``integral`` | gain of an integral loop on the camera error, d(dp)/dt = -10/s max(a, 0) e | as cartesian | 1 m |
+    | ``integral``, map ``log`` | that gain as 10/s exp(3.0 (a - 1)): 0.025-10 /s | as cartesian | 1 m |
     | ``setpoint`` | motor-angle residual / bound (30 ms filter) | added to theta^o | ``setpoint_bound`` |
     | ``voltage`` | voltage residual / bound (30 ms filter) | added to u before saturation | 5 V |
 
@@ -74,7 +75,12 @@ class CPRDEnv(gym.Env):
     ``observe="errors"`` keeps only the error-like fields and the reference's motion (0-11, 15-23,
     30-32, and the wind when privileged; 24 entries): a policy then cannot key on where the robot is,
     when, or on features its training task never exercised (saturation), which is what lets one agent
-    transfer between scenarios.
+    transfer between scenarios. ``observe="errors_sat"`` adds the saturation (27 entries);
+    ``observe="errors_context"`` (the default training formulation, ``cprd_gym.tasks``) adds to that,
+    last, two context fields filtered by the task layer over 0.5 s from the observed camera error
+    (scale 0.01 m): ``error_trend`` (its low-pass) and ``error_roughness`` (the RMS of its change per
+    period), 33 entries: they tell a steady bias (which integral action removes) from noise, lag and
+    sway (which it amplifies).
 
     ## Rewards
     The reward is the sum of named terms, each returned in ``info["reward_terms"]``:
