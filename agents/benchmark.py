@@ -24,6 +24,7 @@ import io
 import json
 import math
 import os
+import shlex
 import sys
 import time
 from dataclasses import dataclass, field
@@ -316,6 +317,8 @@ def default_controllers(scenarios: tuple[str, ...] = SCENARIO_IDS) -> list[Contr
     names = {c.name for c in ladder}
     for scen in scenarios:
         for kind in INTEGRAL_KINDS:
+            if gains["per_scenario"].get(scen, {}).get(kind) is None:  # every swept gain failed there
+                continue
             tuned = classical_controller(kind, scen, gains)
             if tuned.name not in names:
                 ladder.append(dataclasses.replace(tuned, scenarios=(scen,)))
@@ -330,20 +333,33 @@ def default_controllers(scenarios: tuple[str, ...] = SCENARIO_IDS) -> list[Contr
     return list(merged.values())
 
 
-def expand_models(spec: str) -> list[Controller]:
-    """``[LABEL=]PATH_OR_GLOB`` -> one controller per matching model, all under LABEL (the seeds)."""
-    label, sep, pattern = spec.partition("=")
-    if not sep:
-        label, pattern = "", spec
-    paths = sorted(glob.glob(pattern)) if glob.has_magic(pattern) else [pattern]
-    if not paths:
-        raise ValueError(f"--model {spec}: no model matches {pattern!r}")
-    out = []
-    for path in paths:
-        ctrl = load_model(path)
+def expand_models(specs: list[str]) -> list[Controller]:
+    """``[LABEL=]PATH_OR_GLOB`` specs -> one controller per matching model. Models under one label (from
+    one glob or several flags) are that label's seeds, named ``LABEL #0``, ``LABEL #1`` ...; an unlabelled
+    model is its own label. Two models that would share a name (and so be pooled) are an error."""
+    entries: list[tuple[str, Controller]] = []
+    for spec in specs:
+        label, sep, pattern = spec.partition("=")
+        if not sep:
+            label, pattern = "", spec
+        paths = sorted(glob.glob(pattern)) if glob.has_magic(pattern) else [pattern]
+        if not paths:
+            raise ValueError(f"--model {spec}: no model matches {pattern!r}")
+        entries.extend((label, load_model(path)) for path in paths)
+    counts: dict[str, int] = {}
+    for label, _ in entries:
+        counts[label] = counts.get(label, 0) + 1
+    out, seen, index = [], {}, {}
+    for label, ctrl in entries:
         if label:
-            name = label if len(paths) == 1 else f"{label} #{len(out)}"
-            ctrl = dataclasses.replace(ctrl, name=name, label=label)
+            k = index[label] = index.get(label, -1) + 1
+            ctrl = dataclasses.replace(ctrl, name=label if counts[label] == 1 else f"{label} #{k}", label=label)
+        if ctrl.name in seen:
+            raise ValueError(
+                f"--model: {seen[ctrl.name]} and {ctrl.source} would both be {ctrl.name!r} (and be pooled); "
+                "give them labels (LABEL=PATH; one label over several models makes them seeds of that label)"
+            )
+        seen[ctrl.name] = ctrl.source
         out.append(ctrl)
     return out
 
@@ -375,12 +391,15 @@ def main(argv: list[str] | None = None) -> None:
         fail(f"--out {args.out}: {existing} is a file; give a folder (checked before anything is evaluated)")
     scenarios = tuple(args.scenario or SCENARIO_IDS)
     try:
+        unknown = [s for s in scenarios if s not in SCENARIO_IDS]
+        if unknown:
+            raise ValueError(f"--scenario {unknown}: not a benchmark scenario; valid: {list(SCENARIO_IDS)}")
         controllers = default_controllers(scenarios)
-        for spec in args.model:
-            controllers.extend(expand_models(spec))
+        controllers.extend(expand_models(args.model))
+        command = shlex.join(["python", "-m", "agents.benchmark", *(argv if argv is not None else sys.argv[1:])])
         header = (
             "# Benchmark: learned vs classical control\n\n"
-            f"Command: `python -m agents.benchmark {' '.join(argv if argv is not None else sys.argv[1:])}`; "
+            f"Command: `{command}`; "
             f"{time.strftime('%Y-%m-%d %H:%M %Z')}; {os.cpu_count()} CPU cores, torch threads "
             f"{_torch_threads()}; evaluation seeds {EVAL_SEED0} .. {EVAL_SEED0 + args.episodes - 1}.\n"
         )

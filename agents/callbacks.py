@@ -6,7 +6,8 @@ during its evaluation episodes and logs, at every evaluation,
 * ``eval/rmse_mm``: mean over the evaluation episodes of each episode's RMS Cartesian tracking error
   [mm] (the benchmark's ``rmse_mm``),
 * ``eval/rmse_vs_pd``: that divided by PD's mean RMSE on the same fixed evaluation episodes (computed
-  once, at the first evaluation, by running a zero residual through the same evaluation env),
+  once, at the first evaluation: with ``env_kwargs``, a zero residual in them without feedforward,
+  which is PD in every action mode; without, a zero residual through the evaluation env itself),
 
 to TensorBoard (beside ``eval/mean_reward``) and as a row of ``<log_path>/tracking.csv`` with the
 columns ``timesteps,mean_return,rmse_mm,rmse_vs_pd`` (the whole small file is rewritten atomically at
@@ -31,7 +32,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from .benchmark import atomic_write
 
 CSV_COLUMNS = ("timesteps", "mean_return", "rmse_mm", "rmse_vs_pd")
-CLASSICAL_LEVELS = ("PD+FF", "PD+I", "PD+FF+I")
+CLASSICAL_LEVELS = ("PD+FF", "PD+I", "PD+FF+I")  # beside PD
 
 
 class EpisodeRMSE:
@@ -105,10 +106,11 @@ class TrackingEvalCallback(EvalCallback):
         classical controllers' (in their own formulation, on the same seeds) when ``env_kwargs`` is set."""
         from .pd import PDPolicy
 
-        self.pd_rmse_mm = mean_rmse(PDPolicy(), self.eval_env, self.n_eval_episodes)
-        levels = {"PD": self.pd_rmse_mm}
         if self.env_kwargs is not None:
-            levels |= classical_levels(self.eval_env, self.env_kwargs, self.n_eval_episodes)
+            levels = classical_levels(self.eval_env, self.env_kwargs, self.n_eval_episodes)
+        else:  # a zero residual through the eval env: PD, or the formulation's base controller
+            levels = {"PD": mean_rmse(PDPolicy(), self.eval_env, self.n_eval_episodes)}
+        self.pd_rmse_mm = levels["PD"]
         if self.log_path is not None:
             path = Path(self.log_path).parent / "levels.json"
             atomic_write(path, json.dumps({"episodes": self.n_eval_episodes, "rmse_mm": levels}, indent=1))
@@ -124,8 +126,10 @@ class TrackingEvalCallback(EvalCallback):
 
 
 def classical_levels(eval_env, env_kwargs: dict[str, Any], n_episodes: int) -> dict[str, float]:
-    """Mean RMSE [mm] of each classical controller on the episodes of ``eval_env`` (same id, seed and
-    number of systems), with the agent's ``env_kwargs`` updated by the controller's own."""
+    """Mean RMSE [mm] of PD and of each classical controller on the episodes of ``eval_env`` (same id,
+    seed and number of systems, the agent's period), each in its own formulation: the agent's
+    ``env_kwargs`` without feedforward (a formulation may put the residual on PD + u^o), then the
+    controller's own arguments."""
     from stable_baselines3.common.vec_env import VecMonitor
 
     from cprd_gym.vector import make_sb3_vec_env
@@ -136,9 +140,9 @@ def classical_levels(eval_env, env_kwargs: dict[str, Any], n_episodes: int) -> d
     if getattr(base, "fixed_seed", None) is None:
         raise ValueError("env_kwargs given, so eval_env must be a CPR-D SB3 VecEnv with fixed_episodes=True")
     levels = {}
-    for name in CLASSICAL_LEVELS:
+    for name in ("PD", *CLASSICAL_LEVELS):
         ctrl = classical(name)
-        kwargs = {**env_kwargs, **ctrl.env_kwargs}
+        kwargs = {**env_kwargs, "feedforward": False, **ctrl.env_kwargs}
         env = VecMonitor(
             make_sb3_vec_env(base.env_id, base.num_envs, seed=base.fixed_seed, fixed_episodes=True, **kwargs)
         )

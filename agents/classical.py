@@ -74,6 +74,8 @@ def classical_controller(kind: str, scenario: str | None = None, gains: dict[str
     if kind in INTEGRAL_KINDS:
         gains = gains or load_gains()
         gain = gains["one_tuning"][kind] if scenario is None else gains["per_scenario"][scenario][kind]
+        if gain is None:
+            raise ValueError(f"{kind} has no gain for {scenario}: every swept gain failed there")
     policy, env_kwargs = policy_for(kind, gain)
     return Controller(label(kind, gain), policy, env_kwargs)
 
@@ -128,8 +130,10 @@ def choose(table: list[dict[str, Any]]) -> dict[str, Any]:
     per_scenario, oracle = {}, {}
     for scenario in scenarios:
         rows = [r for r in table if r["scenario"] == scenario and not r["failures"]]
-        per_scenario[scenario] = {
-            kind: min((r for r in rows if r["kind"] == kind), key=lambda r: r["rmse_mm"])["gain"]
+        per_scenario[scenario] = {  # None: every gain of that kind failed there
+            kind: min((r for r in rows if r["kind"] == kind), key=lambda r: r["rmse_mm"], default={"gain": None})[
+                "gain"
+            ]
             for kind in INTEGRAL_KINDS
         }
         best = min(rows, key=lambda r: r["rmse_mm"])

@@ -37,7 +37,7 @@ def load_controller(path: str | Path) -> tuple[Controller, str | None]:
     """A saved model as a :class:`Controller` with the task formulation it carries, and the benchmark
     scenario to replay it on by default: the one it was trained on, or a training mixture's first
     member (None if unknown). The one place that knows how a model carries its task."""
-    from cprd_gym.mixture import MIXTURES
+    from cprd_gym.tasks import benchmark_scenario
 
     from .benchmark import load_model
     from .persist import read_task_record
@@ -53,7 +53,7 @@ def load_controller(path: str | Path) -> tuple[Controller, str | None]:
             if (folder / "config.yaml").is_file():
                 trained_on = (yaml.safe_load((folder / "config.yaml").read_text()) or {}).get("env")
                 break
-    return ctrl, MIXTURES.get(trained_on, (trained_on,))[0]
+    return ctrl, None if trained_on is None else benchmark_scenario(trained_on)
 
 
 def classical(name: str, scenario: str | None = None) -> Controller:
@@ -130,19 +130,17 @@ def write_video(path: Path, pairs: list[tuple[dict, dict]], fps: float) -> tuple
 
     from cprd_gym.render import ComparisonFigure
 
+    from .persist import atomic_path
+
     t0 = time.perf_counter()
     count = 0
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")  # renamed when complete: no half-written video
-    try:
+    with atomic_path(path) as tmp:  # renamed when complete: no half-written video
         with imageio.get_writer(tmp, fps=fps, codec="libx264", quality=7, macro_block_size=16) as writer:
             for mine, pd in pairs:
                 fig = ComparisonFigure(mine["params"], mine["anchors"], mine["path"], [mine, pd], mine["params"].u_max)
                 for t in frame_times(max(mine["duration"], pd["duration"]), fps):
                     writer.append_data(fig.frame(t))
                     count += 1
-        tmp.replace(path)
-    finally:
-        tmp.unlink(missing_ok=True)
     return count, time.perf_counter() - t0
 
 
@@ -199,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.model is not None:
             ctrl, trained_on = load_controller(args.model)
         else:
-            ctrl, trained_on = classical(args.controller, args.scenario), None
+            ctrl, trained_on = classical(args.controller), None  # the one-tuning gains
     except ValueError as exc:
         return fail(str(exc))
     env_id = args.scenario or trained_on or "CPRD-v0"

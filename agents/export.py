@@ -68,8 +68,9 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
     import cprd_gym
     from cprd_gym.core import CONTEXT_FIELDS, OBS_FIELDS, OBSERVATION_SETS, PRIVILEGED_FIELD, task_from_env_kwargs
     from cprd_gym.kernel import CFG, OBS_CLIP
+    from cprd_gym.tasks import benchmark_scenario
 
-    kwargs = {"scenario": cprd_gym.ENV_IDS[env_id], **ctrl.env_kwargs}
+    kwargs = {"scenario": cprd_gym.ENV_IDS[benchmark_scenario(env_id)], **ctrl.env_kwargs}
     task = task_from_env_kwargs(1, kwargs)
     chosen = OBSERVATION_SETS[task.observe]
     fields = [f for f in OBS_FIELDS if f[0] in chosen] + ([PRIVILEGED_FIELD] if task.privileged else [])

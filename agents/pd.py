@@ -59,7 +59,7 @@ class CartesianIntegralPolicy(PDPolicy):
 
     env_kwargs = {"action_mode": "cartesian"}
 
-    def __init__(self, gain: float = 5.0, cartesian_rate: float = 0.3, name: str = "PD+I(xyz)") -> None:
+    def __init__(self, gain: float = 5.0, cartesian_rate: float = 0.3, name: str = "PD+I") -> None:
         super().__init__(name)
         self.gain = gain
         self.cartesian_rate = cartesian_rate

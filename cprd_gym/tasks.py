@@ -29,3 +29,13 @@ TASK_IDS: dict[str, str] = {
     "CPRD-Saturating-Gain-v0": "CPRD-Saturating-v0",
     "CPRD-Elastic-Gain-v0": "CPRD-Elastic-v0",
 }
+
+
+def benchmark_scenario(env_id: str) -> str:
+    """The benchmark scenario id behind any registered CPR-D id: itself for a scenario id, the scenario
+    of a task id (``CPRD-Gain-v0`` -> ``CPRD-v0``), a training mixture's first member."""
+    from .mixture import MIXTURES
+
+    env_id = env_id.split(":")[-1]
+    env_id = TASK_IDS.get(env_id, env_id)
+    return MIXTURES.get(env_id, (env_id,))[0]

@@ -124,3 +124,33 @@ def test_agent_groups_score_each_seed_and_check_safety():
     assert not group["safe"] and group["extra_failures"] == [0, 0, 2]
     assert math.isclose(group["vs_one"], 0.7) and group["verdict_one"] == "tie"
     assert np.isfinite(group["iqm"])
+
+
+def test_models_under_one_label_are_numbered_seeds_and_name_clashes_are_refused(tmp_path, monkeypatch):
+    from agents import benchmark
+    from agents.benchmark import Controller, expand_models
+    from agents.pd import PDPolicy
+
+    for run in ("r0", "r1", "r2"):
+        (tmp_path / run).mkdir()
+        (tmp_path / run / "best_model.zip").write_bytes(b"")
+    monkeypatch.setattr(
+        benchmark,
+        "load_model",
+        lambda p: Controller("SAC (best/best_model)", PDPolicy(), kind="learned", source=str(p)),
+    )
+    ctrls = expand_models([f"SAC={tmp_path}/r[01]/best_model.zip", f"SAC={tmp_path}/r2/best_model.zip"])
+    assert [c.name for c in ctrls] == ["SAC #0", "SAC #1", "SAC #2"] and {c.label for c in ctrls} == {"SAC"}
+    with pytest.raises(ValueError, match="pooled"):
+        expand_models([f"{tmp_path}/r0/best_model.zip", f"{tmp_path}/r1/best_model.zip"])
+    with pytest.raises(ValueError, match="no model matches"):
+        expand_models([f"SAC={tmp_path}/none*/x.zip"])
+
+
+def test_benchmark_cli_rejects_an_unknown_scenario_in_one_line(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "agents.benchmark", "--scenario", "Nope", "--out", str(tmp_path / "b")],
+        capture_output=True, text=True, cwd=ROOT, timeout=120,
+    )  # fmt: skip
+    assert proc.returncode == 2 and "not a benchmark scenario" in proc.stderr and "Traceback" not in proc.stderr
+    assert not (tmp_path / "b").exists()

@@ -17,8 +17,11 @@ from agents.benchmark import Controller
 from agents.pd import PDPolicy
 from cprd_gym.kinematics import jacobian
 
-imageio = pytest.importorskip("imageio.v3")
-ort = pytest.importorskip("onnxruntime")
+try:  # the viz extra (scripts/setup.sh installs it): missing is a failure, never a silent skip
+    import imageio.v3 as imageio
+    import onnxruntime as ort
+except ImportError as exc:  # pragma: no cover - only without the extra
+    raise ImportError(f"{exc}; install the viz extra: pip install -e '.[viz]'") from exc
 SCENARIO = "CPRD-Paper1-v0"  # 4 s episodes
 
 
@@ -127,6 +130,9 @@ def test_tracking_csv_levels_and_plot(run_dir, tmp_path):
     assert [int(r["timesteps"]) for r in rows] == [200, 400]
     levels = json.loads((run_dir / "eval" / "levels.json").read_text())["rmse_mm"]
     assert set(levels) == {"PD", "PD+FF", "PD+I", "PD+FF+I"} and all(v > 0 for v in levels.values())
+    # the default formulation puts the residual on PD + u^o; the PD level must still be the PD alone,
+    # which on Paper1 is 4-5x worse than PD + u^o (0.26 vs 0.06 mm)
+    assert levels["PD"] > 3 * levels["PD+FF"]
     for r in rows:
         assert float(r["rmse_vs_pd"]) == pytest.approx(float(r["rmse_mm"]) / levels["PD"], rel=1e-9)
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
