@@ -1,0 +1,68 @@
+"""Behaviour is unchanged: seeded episodes through every env path are bit-identical to the golden file.
+
+The golden file is written by ``tests/golden/make_golden.py`` (read its docstring before regenerating it).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+_SPEC = importlib.util.spec_from_file_location("make_golden", Path(__file__).parent / "golden" / "make_golden.py")
+make_golden = importlib.util.module_from_spec(_SPEC)
+_SPEC.loader.exec_module(make_golden)
+
+
+@pytest.fixture(scope="module")
+def golden_and_now():
+    with np.load(make_golden.GOLDEN) as golden:
+        stored = {name: golden[name] for name in golden.files}
+    return stored, make_golden.episodes()
+
+
+def test_every_recorded_array_is_bit_identical_to_the_golden_file(golden_and_now):
+    golden, now = golden_and_now
+    keys = golden["keys"].tolist()
+    assert sorted(now) == keys, (
+        f"recorded quantities changed: missing {sorted(set(keys) - set(now))[:10]}, "
+        f"new {sorted(set(now) - set(keys))[:10]}"
+    )
+    differing = [k for k, d in zip(keys, golden["digests"], strict=True) if make_golden.digest(now[k]) != d]
+    details = []
+    for key in differing[:20]:
+        full = golden.get(f"full:{key}")
+        if full is not None and full.shape == np.shape(now[key]) and full.dtype.kind == "f":
+            details.append(f"{key}: max |diff| {np.nanmax(np.abs(full - now[key])):.3g}")
+        else:
+            details.append(key)
+    assert not differing, f"{len(differing)} of {len(keys)} arrays differ from the golden file:\n" + "\n".join(details)
+
+
+def test_the_golden_file_covers_every_id_mode_rope_model_and_randomisation(golden_and_now):
+    golden, _ = golden_and_now
+    import cprd_gym
+    from cprd_gym.scenarios import SCENARIOS
+
+    keys = set(golden["keys"].tolist())
+    assert {SCENARIOS[key].params.rope_model for key in cprd_gym.ENV_IDS.values()} == {"rigid", "elastic"}
+    for path in ("make", "make_vec", "sb3"):
+        for env_id in cprd_gym.ENV_IDS:
+            for mode in make_golden.MODES:
+                for randomize in (False, True):
+                    prefix = f"{path}/{env_id}/{mode}/randomize={randomize}/"
+                    assert {prefix + "obs", prefix + "reward"} <= keys
+                    assert any(k.startswith(prefix + "info.reward_terms.") for k in keys)
+    assert {"example/1/p", "example/2/p"} <= keys
+    assert all(f"simulate/{name}/p" in keys for name in SCENARIOS)
+
+
+def test_the_digest_tells_bit_level_changes_apart():
+    a = np.linspace(0.0, 1.0, 7)
+    b = a.copy()
+    b[3] = np.nextafter(b[3], 2.0)
+    assert make_golden.digest(a) != make_golden.digest(b)
+    assert make_golden.digest(a) != make_golden.digest(a.reshape(7, 1))
+    assert make_golden.digest(np.array([0.0, np.nan])) == make_golden.digest(np.array([-0.0, np.nan]))
