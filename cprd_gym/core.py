@@ -18,21 +18,18 @@ from . import kernel as K
 from .disturbances import GUST_DT
 from .dynamics import ideal_voltage_along
 from .kernel import (
-    OBS_CLIP,
-    _S_STATUS,
-    _S_STEP,
     CFG,
     CFG_WIDTH,
     E_POS,
-    E_PREVIEW1,
-    E_PREVIEW2,
-    E_TH,
-    E_THD,
-    E_VEL,
-    E_VREF,
-    E_WIND,
     MEM,
     MEM_WIDTH,
+    OBS_CLIP,
+    OBS_DIM,
+    OBS_FIELDS,
+    PRIVILEGED_FIELD,
+    S_STATUS,
+    S_STEP,
+    TERM_NAMES,
     _observe,
     _task_step,
 )
@@ -48,26 +45,8 @@ MODE_CODES = {
     "voltage": K.MODE_VOLTAGE,
 }
 REWARD_MODES = ("tracking", "pd_relative")
-TERM_NAMES = ("tracking", "improvement", "effort", "rate", "saturation", "failure")
-
-_M_STATUS = MEM["state"].start + _S_STATUS
-# Observation layout (name, size, meaning, unit, scale); the compiled _observe in kernel.py fills it.
-OBS_FIELDS = (
-    ("pos_error", 3, "measured carrier position minus reference", "m", E_POS),
-    ("vel_error", 3, "measured carrier velocity minus reference", "m/s", E_VEL),
-    ("motor_error", 3, "motor angle minus PD reference theta^o", "rad", E_TH),
-    ("motor_rate_error", 3, "motor rate minus reference rate", "rad/s", E_THD),
-    ("ref_position", 3, "reference position, box centre = 0, walls = +-1", "-", 1.0),
-    ("ref_velocity", 3, "reference velocity", "m/s", E_VREF),
-    ("preview_0.1s", 3, "p^o(t + 0.1 s) - p^o(t)", "m", E_PREVIEW1),
-    ("preview_0.3s", 3, "p^o(t + 0.3 s) - p^o(t)", "m", E_PREVIEW2),
-    ("pd_command", 3, "PD output before residual and saturation, / u_max", "-", 1.0),
-    ("saturation", 3, "fraction of the last period each motor was saturated", "-", 1.0),
-    ("residual", 3, "current residual / its bound", "-", 1.0),
-    ("phase", 1, "t / episode duration", "-", 1.0),
-)
-PRIVILEGED_FIELD = ("wind", 3, "wind force on the carrier (privileged)", "N", E_WIND)
-OBS_DIM = sum(f[1] for f in OBS_FIELDS)
+# The observation's fields (OBS_FIELDS, PRIVILEGED_FIELD, OBS_DIM) and the reward terms (TERM_NAMES) are
+# declared in kernel.py, beside the compiled code that fills them.
 # Context fields, filtered from the camera error over the last CONTEXT_TAU seconds by the task layer
 # (a rig computes them from the same camera samples): they tell a steady bias, which integral action
 # removes, from noise, lag and sway, which it amplifies.
@@ -294,23 +273,24 @@ class TaskBatch:
         self.terms = np.zeros((num, len(TERM_NAMES)))
         self.reward = np.zeros(num)
         w = self.weights
-        self.cfg = np.zeros(CFG_WIDTH)
-        self.cfg[:10] = (
-            MODE_CODES[action_mode],
-            self.alpha,
-            self.agent_period,
-            n_sub,
-            num,
-            self.shadow,
-            1.0,  # sensor noise is drawn pre-scaled per episode (see _draw_noise)
-            1.0,
-            scenario.duration,
-            privileged,
+        self.cfg = K.pack(
+            CFG,
+            CFG_WIDTH,
+            mode=MODE_CODES[action_mode],
+            alpha=self.alpha,
+            period=self.agent_period,
+            n_sub=n_sub,
+            num=num,
+            shadow=self.shadow,
+            pos_noise=1.0,  # sensor noise is drawn pre-scaled per episode (see _draw_noise)
+            vel_noise=1.0,
+            duration=scenario.duration,
+            privileged=privileged,
+            bound=self.bound,
+            weights=(w.tracking, w.error_scale, w.effort, w.rate, w.saturation, w.failure),
+            cartesian_rate=self.cartesian_rate,
+            integral_gain=float(integral_gain),
         )
-        self.cfg[CFG["bound"]] = self.bound
-        self.cfg[CFG["weights"]] = (w.tracking, w.error_scale, w.effort, w.rate, w.saturation, w.failure)
-        self.cfg[CFG["cartesian_rate"]] = self.cartesian_rate
-        self.cfg[CFG["integral_gain"]] = float(integral_gain)
         self.episodes: list[Episode | None] = [None] * num
         self.clipped = np.zeros(num, dtype=np.int64)
 
@@ -436,7 +416,7 @@ class TaskBatch:
         a = np.array(actions, dtype=np.float64).reshape(self.num, 3)
         if not self._task_step(a):
             raise ValueError(f"action must be finite (no NaN or inf), got {np.asarray(actions).tolist()!r}")
-        terminated = self.states[: self.num, _S_STATUS] != 0.0
+        terminated = self.states[: self.num, S_STATUS] != 0.0
         truncated = (self.steps >= self.max_steps) & ~terminated
         return self.reward, terminated, truncated
 
@@ -445,7 +425,7 @@ class TaskBatch:
         a = np.array(action, dtype=np.float64).reshape(1, 3)
         if not self._task_step(a):
             raise ValueError(f"action must be finite (no NaN or inf), got {np.asarray(action).tolist()!r}")
-        terminated = bool(self.mem[0, _M_STATUS] != 0.0)
+        terminated = bool(self.mem[0, K.M_STATUS] != K.STATUS_OK)
         return float(self.reward[0]), terminated, (not terminated) and int(self.steps[0]) >= self.max_steps
 
     @property
@@ -460,7 +440,7 @@ class TaskBatch:
 
     @property
     def status(self) -> np.ndarray:
-        return self.states[: self.num, _S_STATUS].astype(np.int64)
+        return self.states[: self.num, S_STATUS].astype(np.int64)
 
     def reward_terms(self, i: int) -> dict[str, float]:
         return dict(zip(TERM_NAMES, self.terms[i].tolist(), strict=True))
@@ -471,8 +451,8 @@ class TaskBatch:
         ax = self.aux[:n].copy()
         st = self.states[:n].copy()
         info = {
-            "t": st[:, _S_STEP] * self.scenario.params.dt,
-            "p": st[:, 0:3],
+            "t": st[:, S_STEP] * self.scenario.params.dt,
+            "p": st[:, K.STATE["p"]],
             "p_ref": ax[:, K.AUX["p_ref"]],
             "theta": ax[:, K.AUX["theta"]],
             "theta_ref": ax[:, K.AUX["theta_ref"]],
@@ -498,9 +478,9 @@ class TaskBatch:
         st = self.states[i]
         vals = ax.tolist()
         info = {
-            "t": st[_S_STEP] * self._dt,
-            "p": st[0:3].copy(),
-            "p_ref": ax[0:3],
+            "t": st[S_STEP] * self._dt,
+            "p": st[K.STATE["p"]].copy(),
+            "p_ref": ax[K.AUX["p_ref"]],
             "theta": ax[K.A_TH : K.A_TH + 3],
             "theta_ref": ax[K.A_THR : K.A_THR + 3],
             "u": ax[K.A_U : K.A_U + 3],
@@ -514,7 +494,7 @@ class TaskBatch:
             "slack_fraction": vals[K.A_SLACK],
             "min_tension": vals[K.A_MINT],
             "clipped_actions": int(self.clipped[i]),
-            "termination_reason": K.STATUS_NAMES.get(int(st[_S_STATUS]), ""),
+            "termination_reason": K.STATUS_NAMES.get(int(st[S_STATUS]), ""),
         }
         if self.shadow:
             info["pd_tracking_error"] = math.sqrt(self.aux[self.num + i, K.A_MSE])

@@ -14,8 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .kernel import SPEC, SPEC_WIDTH, ar1_filter, pack
+
 GUST_DT = 1e-3  # gust samples every 1 ms; gust bandwidths are a few Hz at most
-SPEC_WIDTH = 11  # constant (3), sine amplitude (3), f1, f2, gust dt, n_gust samples, has_sine
 
 
 @dataclass(frozen=True)
@@ -78,13 +79,17 @@ class Disturbance:
             gust = gauss_markov(rng, n, np.asarray(self.gust_intensity), self.gust_bandwidth, GUST_DT)
         else:
             gust = np.zeros((n, 3))
-        spec = np.zeros(SPEC_WIDTH)
-        spec[0:3] = self.constant
-        spec[3:6] = self.sine_amplitude
-        spec[6:8] = self.sine_freqs
-        spec[8] = GUST_DT
-        spec[9] = n if self.has_gusts else 0
-        spec[10] = float(any(a != 0 for a in self.sine_amplitude))
+        spec = pack(
+            SPEC,
+            SPEC_WIDTH,
+            constant=self.constant,
+            sine_amplitude=self.sine_amplitude,
+            f1=self.sine_freqs[0],
+            f2=self.sine_freqs[1],
+            gust_dt=GUST_DT,
+            n_gust=n if self.has_gusts else 0,
+            has_sine=float(any(a != 0 for a in self.sine_amplitude)),
+        )
         return spec, gust
 
     def evaluate(self, t: np.ndarray, gust: np.ndarray | None = None) -> np.ndarray:
@@ -106,6 +111,4 @@ def gauss_markov(rng: np.random.Generator, n: int, sigma: np.ndarray, bandwidth:
     """Stationary first-order Gauss-Markov samples, exact discretisation, shape (n, 3)."""
     a = np.exp(-2 * np.pi * bandwidth * dt)
     noise = rng.standard_normal((n, 3)) * np.sqrt(1 - a * a)
-    from .kernel import ar1_filter  # compiled recursion; imported lazily to keep this module light
-
     return ar1_filter(noise, a, rng.standard_normal(3)) * sigma

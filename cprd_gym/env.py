@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .core import task_from_env_kwargs
-from .kernel import OBS_CLIP
+from .kernel import AUX, OBS_CLIP, S_STEP, STATE
 from .scenarios import Scenario
 
 
@@ -185,7 +185,7 @@ class CPRDEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         self.task.reset_one(0, self.np_random, options)
-        self._trail = [self.task.states[0, 0:3].copy()]
+        self._trail = [self.task.states[0, STATE["p"]].copy()]
         info = self.task.info_one(0)
         info["randomised"] = self.task.episodes[0].randomised
         return self.task.obs[0].astype(np.float32), info
@@ -211,12 +211,12 @@ class CPRDEnv(gym.Env):
             self._renderer = Renderer(self.scenario.nominal, human=self.render_mode == "human")
         ep = self.task.episodes[0]
         frame = self._renderer.draw(
-            p=self.task.states[0, 0:3],
-            p_ref=self.task.aux[0, 0:3],
+            p=self.task.states[0, STATE["p"]],
+            p_ref=self.task.aux[0, AUX["p_ref"]],
             anchors=ep.plant.anchors,
             trajectory=ep.trajectory,
             trail=np.asarray(self._trail),
-            t=float(self.task.states[0, 9] * self.scenario.params.dt),
+            t=float(self.task.states[0, S_STEP] * self.scenario.params.dt),
         )
         return frame if self.render_mode == "rgb_array" else None
 

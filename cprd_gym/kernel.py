@@ -1,9 +1,11 @@
 """Compiled 10 kHz closed loop: plant dynamics, reference frame, local PD, saturation and wind.
 
-Everything a substep needs is passed as flat float64 arrays whose layouts are defined below
-(``P_*`` plant, ``Q_*`` controller model, ``S_*`` state, ``A_*`` per-call outputs, ``LOG_*`` log
-channels). :func:`advance_batch` advances B independent systems by ``n_sub`` substeps in one call and
-allocates only a few scratch values per call, never per substep.
+Everything a substep needs is passed as flat float64 arrays whose layouts are declared below, once,
+and read by name everywhere (``PLANT`` / ``P_*`` plant, ``CTRL`` / ``Q_*`` controller model, ``STATE``
+/ ``S_*`` state, ``AUX`` / ``A_*`` per-call outputs, ``LOG`` / ``L_*`` log channels, ``SPEC`` / ``W_*``
+disturbance, ``MOVE`` packed trajectory, ``OBS_FIELDS`` / ``O_*`` observation, ``MEM`` / ``M_*`` task
+rows, ``CFG`` / ``C_*`` task configuration). :func:`advance_batch` advances B independent systems by
+``n_sub`` substeps in one call and allocates only a few scratch values per call, never per substep.
 
 The plant and the controller hold separate models of the rig: the plant is the truth, the
 controller's reference frame (inverse kinematics, Jacobian, nominal voltage) uses its own anchors,
@@ -18,6 +20,15 @@ explicit forces; ``n_inner`` semi-implicit Euler steps of dt / n_inner per contr
 :func:`cprd_gym.simulator.elastic_inner_steps` so that stiff ropes stay stable while the PD and the
 wind are held for the 10 kHz substep). An actuation delay of ``delay`` whole substeps shifts every
 residual the agent sends by that much.
+
+Why numba's on-disk cache cannot go stale: numba keys a cached function on its own source file's
+modification time and size, and freezes the module-level constants (layout offsets, scales, widths) it
+reads as globals into the compiled code without tracking where they came from. So every constant a
+compiled function here reads is defined in this file, and this file imports nothing from the rest of
+the package (``tests/test_layout.py`` checks both); every compiled function that inlines another is in
+this file too. Editing any value a kernel freezes therefore edits this file, which invalidates the
+cache. Other modules import their widths from here (``trajectory.MAX_SEGMENTS``, ``disturbances``'s
+spec layout), never the other way round.
 """
 
 from __future__ import annotations
@@ -27,7 +38,8 @@ import math
 import numpy as np
 from numba import njit
 
-from .trajectory import MAX_SEGMENTS, SEGMENT_WIDTH
+# Flags of the physics functions (no fastmath beyond these: no "fast" or "nnan" / "ninf").
+_FASTMATH = {"contract", "arcp", "nsz", "reassoc"}
 
 
 def _layout(*names: tuple[str, int]) -> tuple[dict[str, slice | int], int]:
@@ -39,6 +51,44 @@ def _layout(*names: tuple[str, int]) -> tuple[dict[str, slice | int], int]:
     return out, i
 
 
+def _start(layout: dict[str, slice | int], name: str) -> int:
+    """Integer offset of a field (a slice's start), a constant numba freezes."""
+    field = layout[name]
+    return field.start if isinstance(field, slice) else field
+
+
+def pack(layout: dict[str, slice | int], width: int, **values) -> np.ndarray:
+    """A float64 vector of ``width`` with each named field of ``layout`` set (the others 0)."""
+    unknown = sorted(set(values) - set(layout))
+    if unknown:
+        raise ValueError(f"unknown field(s) {unknown}; valid: {sorted(layout)}")
+    out = np.zeros(width)
+    for name, value in values.items():
+        out[layout[name]] = value
+    return out
+
+
+# Packed trajectory (Trajectory.pack): [number of moves, then MOVE_WIDTH values per move] ------------
+MAX_SEGMENTS = 32
+MOVE, MOVE_WIDTH = _layout(("t0", 1), ("duration", 1), ("t_acc", 1), ("p0", 3), ("p1", 3))
+SEGMENT_WIDTH = MOVE_WIDTH
+TRAJ_WIDTH = 1 + MAX_SEGMENTS * MOVE_WIDTH
+TRAJ_N_MOVES, TRAJ_MOVES = 0, 1
+MV_T0, MV_DURATION, MV_T_ACC, MV_P0, MV_P1 = (_start(MOVE, k) for k in ("t0", "duration", "t_acc", "p0", "p1"))
+SW = SEGMENT_WIDTH
+# Constants of the current move cached by _segment (kernel scratch)
+SEG, SEG_WIDTH = _layout(
+    ("t0", 1), ("duration", 1), ("t_acc", 1), ("length", 1), ("v_max", 1), ("acc", 1), ("unit", 3), ("p0", 3)
+)
+SG_T0, SG_T, SG_TA, SG_LENGTH, SG_VMAX, SG_ACC, SG_UNIT, SG_P0 = (_start(SEG, k) for k in SEG)
+# Reference at t written by _reference (kernel scratch): position, velocity, acceleration
+REF, REF_WIDTH = _layout(("pos", 3), ("vel", 3), ("acc", 3))
+REF_POS, REF_VEL, REF_ACC = (_start(REF, k) for k in REF)
+# Disturbance spec (Disturbance.sample packs it by these names) --------------------------------------
+SPEC, SPEC_WIDTH = _layout(
+    ("constant", 3), ("sine_amplitude", 3), ("f1", 1), ("f2", 1), ("gust_dt", 1), ("n_gust", 1), ("has_sine", 1)
+)
+W_CONSTANT, W_SINE_AMPLITUDE, W_F1, W_F2, W_GUST_DT, W_N_GUST, W_HAS_SINE = (_start(SPEC, k) for k in SPEC)
 # Plant vector -------------------------------------------------------------------------------------
 PLANT, NP = _layout(
     ("anchors", 12),
@@ -95,8 +145,6 @@ STATE, NS = _layout(
     ("rate_prev", 3),
     ("du_prev", 3),
 )
-_S_TH, _S_THD = STATE["theta"].start, STATE["theta_dot"].start
-_S_RATE_PREV, _S_DU_PREV = STATE["rate_prev"].start, STATE["du_prev"].start
 # Per-call outputs --------------------------------------------------------------------------------
 AUX, NA = _layout(
     ("p_ref", 3),
@@ -151,25 +199,36 @@ STATUS_NAMES = {
     STATUS_SINGULAR: "singular_pose",
 }
 
-# Integer offsets for numba (a slice's start), so the kernel reads named fields.
-_P_A, _P_R, _P_GV, _P_LV, _P_SV, _P_RR, _P_CE = (PLANT[k].start for k in ("anchors", "R", "Gv", "Lv", "Sv", "Rr", "CE"))
-_P_MC, _P_SH, _P_G, _P_UMAX, _P_DT = (PLANT[k] for k in ("mc", "share", "g", "umax", "dt"))
-_P_BOX, _P_MARGIN, _P_ZMIN, _P_DETMIN = PLANT["box"].start, PLANT["margin"], PLANT["z_min"], PLANT["det_min"]
-_P_ELASTIC, _P_EA, _P_TAU, _P_NINNER, _P_DELAY = (PLANT[k] for k in ("elastic", "EA", "tau", "n_inner", "delay"))
-_Q_A, _Q_R, _Q_GV, _Q_LV, _Q_SV = (CTRL[k].start for k in ("anchors", "R", "Gv", "Lv", "Sv"))
-_Q_MC, _Q_SH, _Q_G, _Q_COUPLED, _Q_FF = (CTRL[k] for k in ("mc", "share", "g", "coupled", "feedforward"))
-_Q_KP, _Q_KV, _Q_OFF = CTRL["Kp"].start, CTRL["Kv"].start, CTRL["offset"].start
-_A = {k: (v.start if isinstance(v, slice) else v) for k, v in AUX.items()}
-_L = {k: (v.start if isinstance(v, slice) else v) for k, v in LOG.items()}
-A_P_REF, A_PD_REF, A_TH, A_THD, A_THR, A_THDR = (
-    _A[k] for k in ("p_ref", "pd_ref", "theta", "theta_dot", "theta_ref", "theta_dot_ref")
+
+# Integer offsets of every field, frozen by numba, so the kernel reads fields by name.
+P_ANCHORS, P_R, P_GV, P_LV, P_SV, P_RR, P_CE = (
+    _start(PLANT, k) for k in ("anchors", "R", "Gv", "Lv", "Sv", "Rr", "CE")
 )
-A_U, A_UPD, A_SAT, A_MSE, A_MAXE, A_MINT = (_A[k] for k in ("u", "u_pd", "sat_frac", "mse", "max_err", "min_tension"))
+P_MC, P_SHARE, P_G, P_UMAX, P_DT = (_start(PLANT, k) for k in ("mc", "share", "g", "umax", "dt"))
+P_BOX, P_MARGIN, P_Z_MIN, P_DET_MIN = (_start(PLANT, k) for k in ("box", "margin", "z_min", "det_min"))
+P_ELASTIC, P_EA, P_TAU, P_N_INNER, P_DELAY = (_start(PLANT, k) for k in ("elastic", "EA", "tau", "n_inner", "delay"))
+Q_ANCHORS, Q_R, Q_GV, Q_LV, Q_SV = (_start(CTRL, k) for k in ("anchors", "R", "Gv", "Lv", "Sv"))
+Q_ANCHOR_M = Q_ANCHORS + 3 * 2  # anchor m (the third of k, h, m, n), whose segment carries F_m
+Q_MC, Q_SHARE, Q_G, Q_COUPLED, Q_FEEDFORWARD = (_start(CTRL, k) for k in ("mc", "share", "g", "coupled", "feedforward"))
+Q_KP, Q_KV, Q_OFFSET = (_start(CTRL, k) for k in ("Kp", "Kv", "offset"))
+S_P, S_PD, S_THETA_REF, S_STEP, S_SEGMENT, S_STATUS = (
+    _start(STATE, k) for k in ("p", "pd", "theta_ref", "step", "segment", "status")
+)
+S_THETA, S_THETA_DOT, S_RATE_PREV, S_DU_PREV = (
+    _start(STATE, k) for k in ("theta", "theta_dot", "rate_prev", "du_prev")
+)
+_S_STEP, _S_STATUS = S_STEP, S_STATUS  # former names, kept for callers not yet renamed
+A_P_REF, A_PD_REF, A_TH, A_THD, A_THR, A_THDR = (
+    _start(AUX, k) for k in ("p_ref", "pd_ref", "theta", "theta_dot", "theta_ref", "theta_dot_ref")
+)
+A_U, A_UPD, A_SAT, A_MSE, A_MAXE, A_MINT = (
+    _start(AUX, k) for k in ("u", "u_pd", "sat_frac", "mse", "max_err", "min_tension")
+)
 A_SLACK, A_EN, A_W, A_MMSE, A_NSUB, A_STATUS, A_UNOM, A_T = (
-    _A[k] for k in ("slack_frac", "energy", "wind", "motor_mse", "substeps", "status", "u_nominal", "tensions")
+    _start(AUX, k) for k in ("slack_frac", "energy", "wind", "motor_mse", "substeps", "status", "u_nominal", "tensions")
 )
 L_T, L_P, L_PR, L_TH, L_THR, L_THD, L_THDR, L_U, L_UR, L_FM, L_W, L_TEN, L_PD, L_PDR, L_UPD = (
-    _L[k]
+    _start(LOG, k)
     for k in (
         "t",
         "p",
@@ -188,37 +247,38 @@ L_T, L_P, L_PR, L_TH, L_THR, L_THD, L_THDR, L_U, L_UR, L_FM, L_W, L_TEN, L_PD, L
         "u_pd",
     )
 )
-L_MD, L_MDR, L_FMR = _L["M_d"], _L["M_d_ref"], _L["F_m_ref"]
-SW = SEGMENT_WIDTH
+L_MD, L_MDR, L_FMR = (_start(LOG, k) for k in ("M_d", "M_d_ref", "F_m_ref"))
+NLOG_CONST = NLOG
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _segment(traj, hint, seg):
-    """Cache the constants of move ``hint``: t0, T, t_acc, length, v_max, a, unit direction, p0."""
-    base = 1 + hint * SW
-    dx, dy, dz = traj[base + 6] - traj[base + 3], traj[base + 7] - traj[base + 4], traj[base + 8] - traj[base + 5]
+    """Cache the constants of move ``hint`` in seg (layout ``SEG``)."""
+    base = TRAJ_MOVES + hint * SW
+    p0, p1 = base + MV_P0, base + MV_P1
+    dx, dy, dz = traj[p1] - traj[p0], traj[p1 + 1] - traj[p0 + 1], traj[p1 + 2] - traj[p0 + 2]
     length = math.sqrt(dx * dx + dy * dy + dz * dz)
-    T, ta = traj[base + 1], traj[base + 2]
-    seg[0], seg[1], seg[2], seg[3] = traj[base], T, ta, length
-    seg[4] = length / (T - ta)
-    seg[5] = seg[4] / ta
+    T, ta = traj[base + MV_DURATION], traj[base + MV_T_ACC]
+    seg[SG_T0], seg[SG_T], seg[SG_TA], seg[SG_LENGTH] = traj[base + MV_T0], T, ta, length
+    seg[SG_VMAX] = length / (T - ta)
+    seg[SG_ACC] = seg[SG_VMAX] / ta
     inv = 1.0 / length if length > 0.0 else 0.0
-    seg[6], seg[7], seg[8] = dx * inv, dy * inv, dz * inv
-    seg[9], seg[10], seg[11] = traj[base + 3], traj[base + 4], traj[base + 5]
+    seg[SG_UNIT], seg[SG_UNIT + 1], seg[SG_UNIT + 2] = dx * inv, dy * inv, dz * inv
+    seg[SG_P0], seg[SG_P0 + 1], seg[SG_P0 + 2] = traj[p0], traj[p0 + 1], traj[p0 + 2]
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _reference(t, traj, hint, seg, out):
-    """Trapezoidal reference at t: writes p, p_dot, p_ddot into out[0:9]; returns the segment hint."""
-    nseg = int(traj[0])
+    """Trapezoidal reference at t: writes p, p_dot, p_ddot into out (layout ``REF``); returns the segment hint."""
+    nseg = int(traj[TRAJ_N_MOVES])
     moved = False
-    while hint + 1 < nseg and t >= traj[1 + (hint + 1) * SW]:
+    while hint + 1 < nseg and t >= traj[TRAJ_MOVES + (hint + 1) * SW + MV_T0]:
         hint += 1
         moved = True
     if moved:
         _segment(traj, hint, seg)
-    T, ta, length, vmax, acc = seg[1], seg[2], seg[3], seg[4], seg[5]
-    tau = t - seg[0]
+    T, ta, length, vmax, acc = seg[SG_T], seg[SG_TA], seg[SG_LENGTH], seg[SG_VMAX], seg[SG_ACC]
+    tau = t - seg[SG_T0]
     if tau < 0.0:
         tau = 0.0
     if tau > T:
@@ -239,13 +299,13 @@ def _reference(t, traj, hint, seg, out):
         sd = acc * r
         sdd = -acc
     for k in range(3):
-        out[k] = seg[9 + k] + s * seg[6 + k]
-        out[3 + k] = sd * seg[6 + k]
-        out[6 + k] = sdd * seg[6 + k]
+        out[REF_POS + k] = seg[SG_P0 + k] + s * seg[SG_UNIT + k]
+        out[REF_VEL + k] = sd * seg[SG_UNIT + k]
+        out[REF_ACC + k] = sdd * seg[SG_UNIT + k]
     return hint
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _geometry(p0, p1, p2, v0, v1, v2, vec, a0, r0, L, U, J, jd):
     """Lengths, unit vectors, J = diag(1/R) C U and Jdot p_dot at p for velocity v.
 
@@ -277,7 +337,7 @@ def _geometry(p0, p1, p2, v0, v1, v2, vec, a0, r0, L, U, J, jd):
     jd[2] = (U[0, 3] + U[1, 3] + U[2, 3] + U[3, 3]) * i3
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _lengths(p0, p1, p2, v0, v1, v2, vec, a0, L, Ld):
     """Lengths L_j and their rates L_dot_j = u_j . v (all the coupled reference frame needs)."""
     for j in range(4):
@@ -289,7 +349,7 @@ def _lengths(p0, p1, p2, v0, v1, v2, vec, a0, L, Ld):
         Ld[j] = (x * v0 + y * v1 + z * v2) / lj
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _solve3(M, b, x):
     """x = M^-1 b by cofactors (M 3x3, well conditioned in the workspace)."""
     c00 = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
@@ -309,17 +369,17 @@ def _solve3(M, b, x):
     return det
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _rope_force(x, k, v0, v1, v2, state, plant, J, ea, tau):
     """(generalized force, strain) of elastic rope coordinate k spanning the geometric length x."""
-    r = plant[_P_R + k]
+    r = plant[P_R + k]
     xd = r * (J[k, 0] * v0 + J[k, 1] * v1 + J[k, 2] * v2)
-    ell = r * state[_S_TH + k]
+    ell = r * state[S_THETA + k]
     stretch = x - ell
-    return ea / ell * (stretch + tau * (xd - r * state[_S_THD + k])), stretch / ell
+    return ea / ell * (stretch + tau * (xd - r * state[S_THETA_DOT + k])), stretch / ell
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, L, U, J, jd, ten, fm, acc, thdd):
     """Elastic ropes: segment tensions, carrier and motor accelerations at the current state.
 
@@ -334,9 +394,9 @@ def _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, L, U, J, jd, te
     Fills L, U, J, jd (geometry at p), ten (segment tensions), fm (winch forces), acc and thdd;
     returns the number of slack segments.
     """
-    _geometry(p0, p1, p2, v0, v1, v2, plant, _P_A, _P_R, L, U, J, jd)
-    ea = plant[_P_EA]
-    tau = plant[_P_TAU]
+    _geometry(p0, p1, p2, v0, v1, v2, plant, P_ANCHORS, P_R, L, U, J, jd)
+    ea = plant[P_EA]
+    tau = plant[P_TAU]
     f0, e0 = _rope_force(L[1] + L[2], 0, v0, v1, v2, state, plant, J, ea, tau)
     f1, e1 = _rope_force(L[2] + L[3], 1, v0, v1, v2, state, plant, J, ea, tau)
     f2, e2 = _rope_force(L[0] + L[1] + L[2] + L[3], 2, v0, v1, v2, state, plant, J, ea, tau)
@@ -357,19 +417,314 @@ def _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, L, U, J, jd, te
         fm[0] = 0.5 * (ten[1] + ten[2] - ten[0] - ten[3])
         fm[1] = 0.5 * (ten[2] + ten[3] - ten[0] - ten[1])
         fm[2] = 0.75 * ten[0] + 0.25 * (ten[1] - ten[2] + ten[3])
-    mc = plant[_P_MC]
+    mc = plant[P_MC]
     for c in range(3):
         pull = ten[0] * U[0, c] + ten[1] * U[1, c] + ten[2] * U[2, c] + ten[3] * U[3, c]
         acc[c] = (wind[c] - pull) / mc
-    acc[2] -= plant[_P_G]
+    acc[2] -= plant[P_G]
     for k in range(3):
-        thdd[k] = (u[k] - plant[_P_LV + k] * state[_S_THD + k] + plant[_P_SV + k] * plant[_P_R + k] * fm[k]) / plant[
-            _P_GV + k
+        thdd[k] = (u[k] - plant[P_LV + k] * state[S_THETA_DOT + k] + plant[P_SV + k] * plant[P_R + k] * fm[k]) / plant[
+            P_GV + k
         ]
     return slack
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+# --------------------------------------------------------------------------------------------------
+# The phases of one 10 kHz substep, in the order :func:`advance` runs them. Each is inlined into
+# advance (numba IR), so splitting the loop costs nothing and changes no arithmetic.
+# --------------------------------------------------------------------------------------------------
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b, acc, unom, mdn):
+    """u^o and the nominal load torque of the reference frame (controller's model, no wind)."""
+    share_q = ctrl[Q_SHARE]
+    mcq = ctrl[Q_MC]
+    f0 = mcq * ref[REF_ACC]
+    f1 = mcq * ref[REF_ACC + 1]
+    f2 = mcq * (ref[REF_ACC + 2] + ctrl[Q_G])
+    if coupled:
+        for k in range(3):
+            for c in range(3):
+                M[k, c] = Jq[c, k]  # J^T
+        b[0], b[1], b[2] = f0, f1, f2
+        _solve3(M, b, acc)
+        for k in range(3):
+            thdd = Jq[k, 0] * ref[REF_ACC] + Jq[k, 1] * ref[REF_ACC + 1] + Jq[k, 2] * ref[REF_ACC + 2] + jdq[k]
+            mdn[k] = share_q * acc[k]
+            unom[k] = ctrl[Q_GV + k] * thdd + ctrl[Q_LV + k] * thdr[k] + ctrl[Q_SV + k] * mdn[k]
+    else:
+        fk = (f0, f1, f2)
+        for k in range(3):
+            thdd = Jq[k, k] * ref[REF_ACC + k]
+            mdn[k] = share_q * fk[k] / Jq[k, k]
+            unom[k] = ctrl[Q_GV + k] * thdd + ctrl[Q_LV + k] * thdr[k] + ctrl[Q_SV + k] * mdn[k]
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _reference_frame(t, traj, hint, seg, ref, state, ctrl, coupled, do_nominal, irq, Lq, Ldq, Uq, Jq, jdq, thr, thdr):
+    """Reference p^o(t) and the PD's motor reference theta^o, theta_dot^o; returns the segment hint."""
+    hint = _reference(t, traj, hint, seg, ref)
+    if coupled:
+        _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Lq, Ldq)
+    if do_nominal or not coupled:
+        _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Q_R, Lq, Uq, Jq, jdq)
+    if coupled:
+        thr[0] = (Lq[1] + Lq[2]) * irq[0]
+        thr[1] = (Lq[2] + Lq[3]) * irq[1]
+        thr[2] = (Lq[0] + Lq[1] + Lq[2] + Lq[3]) * irq[2]
+        thdr[0] = (Ldq[1] + Ldq[2]) * irq[0]
+        thdr[1] = (Ldq[2] + Ldq[3]) * irq[1]
+        thdr[2] = (Ldq[0] + Ldq[1] + Ldq[2] + Ldq[3]) * irq[2]
+    else:
+        for k in range(3):
+            thr[k] = state[S_THETA_REF + k]
+            thdr[k] = Jq[k, k] * ref[REF_VEL + k]
+    return hint
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _measure(p0, p1, p2, v0, v1, v2, state, plant, ctrl, elastic, ir, Lp, Up, Jp, jdp, th, thd):
+    """Encoder angles (true angle + homing offset) and motor rates; the rigid model's plant geometry."""
+    if elastic:
+        for k in range(3):
+            th[k] = state[S_THETA + k] + ctrl[Q_OFFSET + k]
+            thd[k] = state[S_THETA_DOT + k]
+    else:
+        _geometry(p0, p1, p2, v0, v1, v2, plant, P_ANCHORS, P_R, Lp, Up, Jp, jdp)
+        th[0] = (Lp[1] + Lp[2]) * ir[0] + ctrl[Q_OFFSET]
+        th[1] = (Lp[2] + Lp[3]) * ir[1] + ctrl[Q_OFFSET + 1]
+        th[2] = (Lp[0] + Lp[1] + Lp[2] + Lp[3]) * ir[2] + ctrl[Q_OFFSET + 2]
+        for k in range(3):
+            thd[k] = Jp[k, 0] * v0 + Jp[k, 1] * v1 + Jp[k, 2] * v2
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _pd_law(i, delay, dt, state, ctrl, ff, umax, thr, thdr, th, thd, unom, du, dth, dth_rate, upd, u, mot_sq):
+    """Local PD (2.19) plus the residuals (delayed by ``delay`` substeps), saturated; returns the
+    running sum of squared motor errors."""
+    for k in range(3):
+        e0 = thr[k] - th[k]
+        mot_sq += e0 * e0
+        if i >= delay:
+            e = e0 + dth[k] + dth_rate[k] * ((i - delay) * dt)
+            duk = du[k]
+        else:  # the previous ramp and voltage residual are still in the actuator's pipeline
+            e = e0 + dth[k] + state[S_RATE_PREV + k] * ((i - delay) * dt)
+            duk = state[S_DU_PREV + k]
+        upd[k] = ctrl[Q_KP + k] * e + ctrl[Q_KV + k] * (thdr[k] - thd[k])
+        if ff:
+            upd[k] += unom[k]
+        uk = upd[k] + duk
+        if uk > umax:
+            uk = umax
+        elif uk < -umax:
+            uk = -umax
+        u[k] = uk
+    return mot_sq
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _wind(t, spec, gust, has_sine, w1, w2, n_gust, wind):
+    """Disturbance force at t: constant + sines + gusts interpolated between their samples."""
+    wind[0], wind[1], wind[2] = spec[W_CONSTANT], spec[W_CONSTANT + 1], spec[W_CONSTANT + 2]
+    if has_sine:
+        sw = math.sin(w1 * t) + math.sin(w2 * t)
+        wind[0] += spec[W_SINE_AMPLITUDE] * sw
+        wind[1] += spec[W_SINE_AMPLITUDE + 1] * sw
+        wind[2] += spec[W_SINE_AMPLITUDE + 2] * sw
+    if n_gust > 0:
+        kf = t / spec[W_GUST_DT]
+        kg = int(kf)
+        if kg > n_gust - 2:
+            kg = n_gust - 2
+            kf = kg + 1.0
+        fr = kf - kg
+        for k in range(3):
+            wind[k] += gust[kg, k] * (1.0 - fr) + gust[kg + 1, k] * fr
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, rope, mc, g, wind, M, b, acc, md, ten):
+    """Rigid ropes: (mc I + J^T diag(Jr/share) J) p_ddot = J^T drive + mc g + W, solved exactly, and the
+    segment tensions from the motor balance (2.8), M_d = (u - G_v theta_ddot - L_v theta_dot) / S_v."""
+    for k in range(3):
+        b[k] = (u[k] - plant[P_LV + k] * thd[k] - plant[P_GV + k] * jdp[k]) * drive[k]
+    for r in range(3):
+        for c in range(r, 3):
+            s_ = Jp[0, r] * Jp[0, c] * jr[0] + Jp[1, r] * Jp[1, c] * jr[1] + Jp[2, r] * Jp[2, c] * jr[2]
+            if r == c:
+                s_ += mc
+            M[r, c] = s_
+            M[c, r] = s_
+    rhs0 = Jp[0, 0] * b[0] + Jp[1, 0] * b[1] + Jp[2, 0] * b[2] + wind[0]
+    rhs1 = Jp[0, 1] * b[0] + Jp[1, 1] * b[1] + Jp[2, 1] * b[2] + wind[1]
+    rhs2 = Jp[0, 2] * b[0] + Jp[1, 2] * b[1] + Jp[2, 2] * b[2] + wind[2] - mc * g
+    b[0], b[1], b[2] = rhs0, rhs1, rhs2
+    _solve3(M, b, acc)
+    for k in range(3):
+        thdd = Jp[k, 0] * acc[0] + Jp[k, 1] * acc[1] + Jp[k, 2] * acc[2] + jdp[k]
+        md[k] = (u[k] - plant[P_GV + k] * thdd - plant[P_LV + k] * thd[k]) * inv_sv[k]
+        b[k] = -md[k] * rope[k]  # generalized rope force f_k
+    ten[0] = b[2]
+    ten[1] = b[0] + b[2]
+    ten[2] = b[0] + b[1] + b[2]
+    ten[3] = b[1] + b[2]
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _elastic_dynamics(
+    p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd, md, ten
+):
+    """Elastic ropes: explicit spring-damper forces (integrated in n_inner steps); returns slack count."""
+    n_slack = _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd)
+    for k in range(3):
+        md[k] = -plant[P_R + k] * rope_fm[k]
+    for j in range(4):
+        ten[j] = rope_t[j]
+    return n_slack
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _statistics(p0, p1, p2, ref, u, thd, ten, n_slack, plant, inv_rr, umax, sums):
+    """This substep added to the per-call statistics ``sums`` (a tuple in ``STAT`` order, kept in
+    registers: the sums must stay loop-carried scalars so that the arithmetic is the one recorded)."""
+    sat0, sat1, sat2, sq_sum, max_err, min_t, slack, energy = sums
+    sat0 += abs(u[0]) >= umax
+    sat1 += abs(u[1]) >= umax
+    sat2 += abs(u[2]) >= umax
+    tmin = min(min(ten[0], ten[1]), min(ten[2], ten[3]))
+    if tmin < min_t:
+        min_t = tmin
+    if tmin < 0.0 or n_slack > 0:
+        slack += 1.0
+    ex, ey, ez = p0 - ref[0], p1 - ref[1], p2 - ref[2]
+    e2 = ex * ex + ey * ey + ez * ez
+    sq_sum += e2
+    if e2 > max_err:
+        max_err = e2
+    for k in range(3):
+        energy += u[k] * (u[k] - plant[P_CE + k] * thd[k]) * inv_rr[k]
+    return sat0, sat1, sat2, sq_sum, max_err, min_t, slack, energy
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _log_row(row, t, p0, p1, p2, v0, v1, v2, mc, g, acc, wind, ctrl, ref, Lq, Up, motors, ten):
+    """Fill one log row (layout ``LOG``); ``motors`` = (th, thr, thd, thdr, u, unom, upd, md, mdn)."""
+    th, thr, thd, thdr, u, unom, upd, md, mdn = motors
+    row[L_T] = t
+    fx = mc * acc[0] - wind[0]
+    fy = mc * acc[1] - wind[1]
+    fz = mc * (acc[2] + g) - wind[2]
+    row[L_FM] = -(Up[2, 0] * fx + Up[2, 1] * fy + Up[2, 2] * fz)
+    # F_m of the reference frame: nominal load force (no wind) on the model's m direction at p^o
+    mq = ctrl[Q_MC]
+    row[L_FMR] = (
+        -(
+            (ref[0] - ctrl[Q_ANCHOR_M]) * mq * ref[REF_ACC]
+            + (ref[1] - ctrl[Q_ANCHOR_M + 1]) * mq * ref[REF_ACC + 1]
+            + (ref[2] - ctrl[Q_ANCHOR_M + 2]) * mq * (ref[REF_ACC + 2] + ctrl[Q_G])
+        )
+        / Lq[2]
+    )
+    for k in range(3):
+        row[L_P + k] = (p0, p1, p2)[k]
+        row[L_PR + k] = ref[k]
+        row[L_PD + k] = (v0, v1, v2)[k]
+        row[L_PDR + k] = ref[REF_VEL + k]
+        row[L_TH + k] = th[k]
+        row[L_THR + k] = thr[k]
+        row[L_THD + k] = thd[k]
+        row[L_THDR + k] = thdr[k]
+        row[L_U + k] = u[k]
+        row[L_UR + k] = unom[k]
+        row[L_UPD + k] = upd[k]
+        row[L_W + k] = wind[k]
+        row[L_MD + k] = md[k]
+        row[L_MDR + k] = mdn[k]
+    for j in range(4):
+        row[L_TEN + j] = ten[j]
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _integrate(p0, p1, p2, v0, v1, v2, state, plant, elastic, n_inner, h, u, wind, Lp, Up, Jp, jdp, rope, acc):
+    """Semi-implicit Euler over one substep in ``n_inner`` steps of h (elastic ropes re-evaluate their
+    forces at each inner state); ``rope`` = (tensions, winch forces, motor accelerations)."""
+    rope_t, rope_fm, thdd = rope
+    for r in range(n_inner):
+        if r > 0:  # elastic ropes only: re-evaluate the rope forces at the inner state
+            _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd)
+        v0 += acc[0] * h
+        v1 += acc[1] * h
+        v2 += acc[2] * h
+        p0 += v0 * h
+        p1 += v1 * h
+        p2 += v2 * h
+        if elastic:
+            for k in range(3):
+                state[S_THETA_DOT + k] += thdd[k] * h
+                state[S_THETA + k] += state[S_THETA_DOT + k] * h
+    return p0, p1, p2, v0, v1, v2
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _check_status(p0, p1, p2, v0, v1, v2, Jp, box, det_min):
+    """Status code of the new state (``STATUS_*``): finite, inside the box, off the anchor plane, regular."""
+    det_j = (
+        Jp[0, 0] * (Jp[1, 1] * Jp[2, 2] - Jp[1, 2] * Jp[2, 1])
+        - Jp[0, 1] * (Jp[1, 0] * Jp[2, 2] - Jp[1, 2] * Jp[2, 0])
+        + Jp[0, 2] * (Jp[1, 0] * Jp[2, 1] - Jp[1, 1] * Jp[2, 0])
+    )
+    box_d, box_s, box_v, margin, z_min = box
+    if not (
+        math.isfinite(p0)
+        and math.isfinite(p1)
+        and math.isfinite(p2)
+        and math.isfinite(v0)
+        and math.isfinite(v1)
+        and math.isfinite(v2)
+    ):
+        return STATUS_NONFINITE
+    if p0 < margin or p0 > box_d - margin or p1 < margin or p1 > box_s - margin or p2 < -box_v + margin:
+        return STATUS_LEFT_BOX
+    if p2 > -z_min:
+        return STATUS_ANCHOR_PLANE
+    if abs(det_j) < det_min:
+        return STATUS_SINGULAR
+    return STATUS_OK
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _write_outputs(aux, ref, motors, wind, ten, sums, mot_sq, n, dt, done, status):
+    """Per-call outputs (layout ``AUX``): last-substep values and the statistics over ``n`` substeps
+    (``sums`` as returned by _statistics, ``mot_sq`` by _pd_law)."""
+    th, thr, thd, thdr, u, unom, upd, _, _ = motors
+    for k in range(3):
+        aux[A_P_REF + k] = ref[k]
+        aux[A_PD_REF + k] = ref[REF_VEL + k]
+        aux[A_TH + k] = th[k]
+        aux[A_THD + k] = thd[k]
+        aux[A_THR + k] = thr[k]
+        aux[A_THDR + k] = thdr[k]
+        aux[A_U + k] = u[k]
+        aux[A_UPD + k] = upd[k]
+        aux[A_W + k] = wind[k]
+        aux[A_UNOM + k] = unom[k]
+    for j in range(4):
+        aux[A_T + j] = ten[j]
+    sat0, sat1, sat2, sq_sum, max_err, min_t, slack, energy = sums
+    aux[A_SAT] = sat0 / n
+    aux[A_SAT + 1] = sat1 / n
+    aux[A_SAT + 2] = sat2 / n
+    aux[A_MSE] = sq_sum / n
+    aux[A_MAXE] = math.sqrt(max_err)
+    aux[A_MINT] = min_t
+    aux[A_SLACK] = slack / n
+    aux[A_EN] = energy * dt
+    aux[A_MMSE] = mot_sq / (3 * n)
+    aux[A_NSUB] = done
+    aux[A_STATUS] = status
+
+
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux, log, log_every):
     """Advance one system by up to ``n_sub`` substeps (stops early on a failure status).
 
@@ -387,345 +742,106 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
     :param log: (n_log, NLOG) log rows, one every ``log_every`` substeps; pass an empty (0, NLOG) array
         to disable logging.
     """
-    Lp = np.empty(4)
-    Up = np.empty((4, 5))
-    Jp = np.empty((3, 3))
-    jdp = np.empty(3)
-    Lq = np.empty(4)
-    Ldq = np.empty(4)
-    Uq = np.empty((4, 5))
-    Jq = np.empty((3, 3))
-    jdq = np.empty(3)
-    M = np.empty((3, 3))
-    b = np.empty(3)
-    acc = np.empty(3)
-    ref = np.empty(9)
-    seg = np.empty(12)
-    thr = np.empty(3)
-    thdr = np.empty(3)
-    unom = np.zeros(3)
-    mdn = np.zeros(3)
-    md = np.zeros(3)
-    u = np.empty(3)
-    upd = np.empty(3)
-    thd = np.empty(3)
-    th = np.empty(3)
-    ten = np.empty(4)
-    wind = np.empty(3)
-    rope_t = np.zeros(4)  # elastic model: segment tensions
-    rope_fm = np.zeros(3)  # elastic model: force of each rope on its winch
-    thdd_e = np.zeros(3)  # elastic model: motor accelerations
-    elastic = plant[_P_ELASTIC] > 0.5
-    n_inner = int(plant[_P_NINNER]) if elastic else 1
-    delay = int(plant[_P_DELAY])
-
-    dt = plant[_P_DT]
-    mc = plant[_P_MC]
-    share = plant[_P_SH]
-    g = plant[_P_G]
-    umax = plant[_P_UMAX]
-    coupled = ctrl[_Q_COUPLED] > 0.5
-    ff = ctrl[_Q_FF] > 0.5
+    Lp, Lq, Ldq, ten = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
+    Up, Uq, Jp, Jq, M = np.empty((4, 5)), np.empty((4, 5)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    jdp, jdq, b, acc, wind = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    ref, seg = np.empty(REF_WIDTH), np.empty(SEG_WIDTH)
+    th, thr, thd, thdr, u, upd = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    unom, mdn, md = np.zeros(3), np.zeros(3), np.zeros(3)
+    rope_t, rope_fm, thdd_e = np.zeros(4), np.zeros(3), np.zeros(3)  # elastic ropes: tensions, winch forces, thdd
+    jr, drive, inv_sv, inv_rr, rope = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    motors = (th, thr, thd, thdr, u, unom, upd, md, mdn)
+    elastic = plant[P_ELASTIC] > 0.5
+    n_inner = int(plant[P_N_INNER]) if elastic else 1
+    delay = int(plant[P_DELAY])
+    # Loop invariants are read into scalars before the loop, as when the golden episodes were recorded:
+    # under "reassoc" LLVM orders a sum by where its operands come from, so moving a load changes bits.
+    dt, mc, share, g, umax = plant[P_DT], plant[P_MC], plant[P_SHARE], plant[P_G], plant[P_UMAX]
+    coupled, ff = ctrl[Q_COUPLED] > 0.5, ctrl[Q_FEEDFORWARD] > 0.5
     n_log = log.shape[0]
     do_nominal = ff or n_log > 0
-    has_sine = spec[10] > 0.5
-    n_gust = int(spec[9])
-    w1 = 2.0 * math.pi * spec[6]
-    w2 = 2.0 * math.pi * spec[7]
-    box_d, box_s, box_v = plant[_P_BOX], plant[_P_BOX + 1], plant[_P_BOX + 2]
-    margin = plant[_P_MARGIN]
-    z_min = plant[_P_ZMIN]
-
-    irq0, irq1, irq2 = 1.0 / ctrl[_Q_R], 1.0 / ctrl[_Q_R + 1], 1.0 / ctrl[_Q_R + 2]
-    ir0, ir1, ir2 = 1.0 / plant[_P_R], 1.0 / plant[_P_R + 1], 1.0 / plant[_P_R + 2]
-    jr = np.empty(3)  # reflected rotor inertia / share
-    drive = np.empty(3)  # 1 / (share S_v)
-    inv_sv = np.empty(3)
-    inv_rr = np.empty(3)
-    rope = np.empty(3)  # 1 / (share R)
-    for k in range(3):
-        jr[k] = plant[_P_GV + k] / plant[_P_SV + k] / share
-        drive[k] = 1.0 / (share * plant[_P_SV + k])
-        inv_sv[k] = 1.0 / plant[_P_SV + k]
-        inv_rr[k] = 1.0 / plant[_P_RR + k]
-        rope[k] = 1.0 / (share * plant[_P_R + k])
-
-    p0, p1, p2 = state[0], state[1], state[2]
-    v0, v1, v2 = state[3], state[4], state[5]
-    step = state[9]
-    hint = int(state[10])
-    status = int(state[11])
+    has_sine, n_gust = spec[W_HAS_SINE] > 0.5, int(spec[W_N_GUST])
+    w1, w2 = 2.0 * math.pi * spec[W_F1], 2.0 * math.pi * spec[W_F2]
+    box = (plant[P_BOX], plant[P_BOX + 1], plant[P_BOX + 2], plant[P_MARGIN], plant[P_Z_MIN])
+    irq = (1.0 / ctrl[Q_R], 1.0 / ctrl[Q_R + 1], 1.0 / ctrl[Q_R + 2])
+    ir = (1.0 / plant[P_R], 1.0 / plant[P_R + 1], 1.0 / plant[P_R + 2])
+    for k in range(3):  # motor constants; inlined by hand: as a function its divisions round differently
+        jr[k] = plant[P_GV + k] / plant[P_SV + k] / share  # reflected rotor inertia / share
+        drive[k] = 1.0 / (share * plant[P_SV + k])
+        inv_sv[k] = 1.0 / plant[P_SV + k]
+        inv_rr[k] = 1.0 / plant[P_RR + k]
+        rope[k] = 1.0 / (share * plant[P_R + k])  # 1 / (share R)
+    p0, p1, p2 = state[S_P], state[S_P + 1], state[S_P + 2]
+    v0, v1, v2 = state[S_PD], state[S_PD + 1], state[S_PD + 2]
+    step, hint, status = state[S_STEP], int(state[S_SEGMENT]), int(state[S_STATUS])
     _segment(traj, hint, seg)
-
-    sat0 = 0.0
-    sat1 = 0.0
-    sat2 = 0.0
-    sq_sum = 0.0
-    max_err = 0.0
-    min_t = math.inf
-    slack = 0.0
-    energy = 0.0
+    sums = (0.0, 0.0, 0.0, 0.0, 0.0, math.inf, 0.0, 0.0)  # see _statistics
     mot_sq = 0.0
     done = 0
     for i in range(n_sub):
-        if status != 0:
+        if status != STATUS_OK:
             break
         t = step * dt
-        # Reference frame (controller's model) -----------------------------------------------------
-        hint = _reference(t, traj, hint, seg, ref)
-        if coupled:
-            _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, _Q_A, Lq, Ldq)
-        if do_nominal or not coupled:
-            _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, _Q_A, _Q_R, Lq, Uq, Jq, jdq)
-        if coupled:
-            thr[0] = (Lq[1] + Lq[2]) * irq0
-            thr[1] = (Lq[2] + Lq[3]) * irq1
-            thr[2] = (Lq[0] + Lq[1] + Lq[2] + Lq[3]) * irq2
-            thdr[0] = (Ldq[1] + Ldq[2]) * irq0
-            thdr[1] = (Ldq[2] + Ldq[3]) * irq1
-            thdr[2] = (Ldq[0] + Ldq[1] + Ldq[2] + Ldq[3]) * irq2
-        else:
-            for k in range(3):
-                thr[k] = state[6 + k]
-                thdr[k] = Jq[k, k] * ref[3 + k]
+        hint = _reference_frame(
+            t, traj, hint, seg, ref, state, ctrl, coupled, do_nominal, irq, Lq, Ldq, Uq, Jq, jdq, thr, thdr
+        )
         if do_nominal:
-            share_q = ctrl[_Q_SH]
-            mcq = ctrl[_Q_MC]
-            f0 = mcq * ref[6]
-            f1 = mcq * ref[7]
-            f2 = mcq * (ref[8] + ctrl[_Q_G])
-            if coupled:
-                for k in range(3):
-                    for c in range(3):
-                        M[k, c] = Jq[c, k]  # J^T
-                b[0], b[1], b[2] = f0, f1, f2
-                _solve3(M, b, acc)
-                for k in range(3):
-                    thdd = Jq[k, 0] * ref[6] + Jq[k, 1] * ref[7] + Jq[k, 2] * ref[8] + jdq[k]
-                    mdn[k] = share_q * acc[k]
-                    unom[k] = ctrl[_Q_GV + k] * thdd + ctrl[_Q_LV + k] * thdr[k] + ctrl[_Q_SV + k] * mdn[k]
-            else:
-                fk = (f0, f1, f2)
-                for k in range(3):
-                    thdd = Jq[k, k] * ref[6 + k]
-                    mdn[k] = share_q * fk[k] / Jq[k, k]
-                    unom[k] = ctrl[_Q_GV + k] * thdd + ctrl[_Q_LV + k] * thdr[k] + ctrl[_Q_SV + k] * mdn[k]
-        # Plant geometry and measured motor state --------------------------------------------------
+            _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b, acc, unom, mdn)
+        _measure(p0, p1, p2, v0, v1, v2, state, plant, ctrl, elastic, ir, Lp, Up, Jp, jdp, th, thd)
+        mot_sq = _pd_law(
+            i, delay, dt, state, ctrl, ff, umax, thr, thdr, th, thd, unom, du, dth, dth_rate, upd, u, mot_sq
+        )
+        _wind(t, spec, gust, has_sine, w1, w2, n_gust, wind)
         if elastic:
-            for k in range(3):
-                th[k] = state[_S_TH + k] + ctrl[_Q_OFF + k]
-                thd[k] = state[_S_THD + k]
-        else:
-            _geometry(p0, p1, p2, v0, v1, v2, plant, _P_A, _P_R, Lp, Up, Jp, jdp)
-            th[0] = (Lp[1] + Lp[2]) * ir0 + ctrl[_Q_OFF]
-            th[1] = (Lp[2] + Lp[3]) * ir1 + ctrl[_Q_OFF + 1]
-            th[2] = (Lp[0] + Lp[1] + Lp[2] + Lp[3]) * ir2 + ctrl[_Q_OFF + 2]
-            for k in range(3):
-                thd[k] = Jp[k, 0] * v0 + Jp[k, 1] * v1 + Jp[k, 2] * v2
-        # Local PD (2.19), residuals (delayed by `delay` substeps), saturation ----------------------
-        for k in range(3):
-            e0 = thr[k] - th[k]
-            mot_sq += e0 * e0
-            if i >= delay:
-                e = e0 + dth[k] + dth_rate[k] * ((i - delay) * dt)
-                duk = du[k]
-            else:  # the previous ramp and voltage residual are still in the actuator's pipeline
-                e = e0 + dth[k] + state[_S_RATE_PREV + k] * ((i - delay) * dt)
-                duk = state[_S_DU_PREV + k]
-            upd[k] = ctrl[_Q_KP + k] * e + ctrl[_Q_KV + k] * (thdr[k] - thd[k])
-            if ff:
-                upd[k] += unom[k]
-            uk = upd[k] + duk
-            if uk > umax:
-                uk = umax
-            elif uk < -umax:
-                uk = -umax
-            u[k] = uk
-        sat0 += abs(u[0]) >= umax
-        sat1 += abs(u[1]) >= umax
-        sat2 += abs(u[2]) >= umax
-        # Disturbance -------------------------------------------------------------------------------
-        wind[0], wind[1], wind[2] = spec[0], spec[1], spec[2]
-        if has_sine:
-            sw = math.sin(w1 * t) + math.sin(w2 * t)
-            wind[0] += spec[3] * sw
-            wind[1] += spec[4] * sw
-            wind[2] += spec[5] * sw
-        if n_gust > 0:
-            kf = t / spec[8]
-            kg = int(kf)
-            if kg > n_gust - 2:
-                kg = n_gust - 2
-                kf = kg + 1.0
-            fr = kf - kg
-            for k in range(3):
-                wind[k] += gust[kg, k] * (1.0 - fr) + gust[kg + 1, k] * fr
-        if elastic:
-            # Elastic ropes: explicit forces; integrated below (n_inner steps of dt / n_inner)
-            n_slack = _elastic_step(
-                p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd_e
+            n_slack = _elastic_dynamics(
+                p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd_e, md, ten
             )
-            for k in range(3):
-                md[k] = -plant[_P_R + k] * rope_fm[k]
-            for j in range(4):
-                ten[j] = rope_t[j]
         else:
-            # Coupled dynamics, solved exactly: (mc I + J^T diag(Jr/share) J) p_ddot = J^T drive + mc g + W
-            for k in range(3):
-                b[k] = (u[k] - plant[_P_LV + k] * thd[k] - plant[_P_GV + k] * jdp[k]) * drive[k]
-            for r in range(3):
-                for c in range(r, 3):
-                    s_ = Jp[0, r] * Jp[0, c] * jr[0] + Jp[1, r] * Jp[1, c] * jr[1] + Jp[2, r] * Jp[2, c] * jr[2]
-                    if r == c:
-                        s_ += mc
-                    M[r, c] = s_
-                    M[c, r] = s_
-            rhs0 = Jp[0, 0] * b[0] + Jp[1, 0] * b[1] + Jp[2, 0] * b[2] + wind[0]
-            rhs1 = Jp[0, 1] * b[0] + Jp[1, 1] * b[1] + Jp[2, 1] * b[2] + wind[1]
-            rhs2 = Jp[0, 2] * b[0] + Jp[1, 2] * b[1] + Jp[2, 2] * b[2] + wind[2] - mc * g
-            b[0], b[1], b[2] = rhs0, rhs1, rhs2
-            _solve3(M, b, acc)
-            # Rope tensions from the motor balance (2.8): M_d = (u - G_v theta_ddot - L_v theta_dot) / S_v
-            for k in range(3):
-                thdd = Jp[k, 0] * acc[0] + Jp[k, 1] * acc[1] + Jp[k, 2] * acc[2] + jdp[k]
-                md[k] = (u[k] - plant[_P_GV + k] * thdd - plant[_P_LV + k] * thd[k]) * inv_sv[k]
-                b[k] = -md[k] * rope[k]  # generalized rope force f_k
-            ten[0] = b[2]
-            ten[1] = b[0] + b[2]
-            ten[2] = b[0] + b[1] + b[2]
-            ten[3] = b[1] + b[2]
+            _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, rope, mc, g, wind, M, b, acc, md, ten)
             n_slack = 0
-        tmin = min(min(ten[0], ten[1]), min(ten[2], ten[3]))
-        if tmin < min_t:
-            min_t = tmin
-        if tmin < 0.0 or n_slack > 0:
-            slack += 1.0
-        # Statistics --------------------------------------------------------------------------------
-        ex, ey, ez = p0 - ref[0], p1 - ref[1], p2 - ref[2]
-        e2 = ex * ex + ey * ey + ez * ez
-        sq_sum += e2
-        if e2 > max_err:
-            max_err = e2
-        for k in range(3):
-            energy += u[k] * (u[k] - plant[_P_CE + k] * thd[k]) * inv_rr[k]
+        sums = _statistics(p0, p1, p2, ref, u, thd, ten, n_slack, plant, inv_rr, umax, sums)
         if n_log > 0 and i % log_every == 0 and i // log_every < n_log:
-            row = log[i // log_every]
-            row[L_T] = t
-            fx = mc * acc[0] - wind[0]
-            fy = mc * acc[1] - wind[1]
-            fz = mc * (acc[2] + g) - wind[2]
-            row[L_FM] = -(Up[2, 0] * fx + Up[2, 1] * fy + Up[2, 2] * fz)
-            # F_m of the reference frame: nominal load force (no wind) on the model's m direction at p^o
-            mq = ctrl[_Q_MC]
-            row[L_FMR] = (
-                -(
-                    (ref[0] - ctrl[_Q_A + 6]) * mq * ref[6]
-                    + (ref[1] - ctrl[_Q_A + 7]) * mq * ref[7]
-                    + (ref[2] - ctrl[_Q_A + 8]) * mq * (ref[8] + ctrl[_Q_G])
-                )
-                / Lq[2]
-            )
+            _log_row(log[i // log_every], t, p0, p1, p2, v0, v1, v2, mc, g, acc, wind, ctrl, ref, Lq, Up, motors, ten)
+        if not coupled:  # the uncoupled reference frame integrates theta_dot^o = J_d(+) p_dot^o
             for k in range(3):
-                row[L_P + k] = (p0, p1, p2)[k]
-                row[L_PR + k] = ref[k]
-                row[L_PD + k] = (v0, v1, v2)[k]
-                row[L_PDR + k] = ref[3 + k]
-                row[L_TH + k] = th[k]
-                row[L_THR + k] = thr[k]
-                row[L_THD + k] = thd[k]
-                row[L_THDR + k] = thdr[k]
-                row[L_U + k] = u[k]
-                row[L_UR + k] = unom[k]
-                row[L_UPD + k] = upd[k]
-                row[L_W + k] = wind[k]
-                row[L_MD + k] = md[k]
-                row[L_MDR + k] = mdn[k]
-            for j in range(4):
-                row[L_TEN + j] = ten[j]
-        # Integrate (semi-implicit Euler) and check the new state -----------------------------------
-        if not coupled:
-            for k in range(3):
-                state[6 + k] += thdr[k] * dt
+                state[S_THETA_REF + k] += thdr[k] * dt
         h = dt / n_inner  # the rigid model and default elastic ropes take one step of dt
-        for r in range(n_inner):
-            if r > 0:  # elastic ropes only: re-evaluate the rope forces at the inner state
-                _elastic_step(
-                    p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd_e
-                )
-            v0 += acc[0] * h
-            v1 += acc[1] * h
-            v2 += acc[2] * h
-            p0 += v0 * h
-            p1 += v1 * h
-            p2 += v2 * h
-            if elastic:
-                for k in range(3):
-                    state[_S_THD + k] += thdd_e[k] * h
-                    state[_S_TH + k] += state[_S_THD + k] * h
+        p0, p1, p2, v0, v1, v2 = _integrate(
+            p0,
+            p1,
+            p2,
+            v0,
+            v1,
+            v2,
+            state,
+            plant,
+            elastic,
+            n_inner,
+            h,
+            u,
+            wind,
+            Lp,
+            Up,
+            Jp,
+            jdp,
+            (rope_t, rope_fm, thdd_e),
+            acc,
+        )
         step += 1.0
         done += 1
-        det_j = (
-            Jp[0, 0] * (Jp[1, 1] * Jp[2, 2] - Jp[1, 2] * Jp[2, 1])
-            - Jp[0, 1] * (Jp[1, 0] * Jp[2, 2] - Jp[1, 2] * Jp[2, 0])
-            + Jp[0, 2] * (Jp[1, 0] * Jp[2, 1] - Jp[1, 1] * Jp[2, 0])
-        )
-        if not (
-            math.isfinite(p0)
-            and math.isfinite(p1)
-            and math.isfinite(p2)
-            and math.isfinite(v0)
-            and math.isfinite(v1)
-            and math.isfinite(v2)
-        ):
-            status = 1
-        elif p0 < margin or p0 > box_d - margin or p1 < margin or p1 > box_s - margin or p2 < -box_v + margin:
-            status = 2
-        elif p2 > -z_min:
-            status = 3
-        elif abs(det_j) < plant[_P_DETMIN]:
-            status = 4
-
-    if status == 0 or math.isfinite(p0 + p1 + p2 + v0 + v1 + v2):
-        state[0], state[1], state[2] = p0, p1, p2
-        state[3], state[4], state[5] = v0, v1, v2
-    state[9] = step
-    state[10] = hint
-    state[11] = status
+        status = _check_status(p0, p1, p2, v0, v1, v2, Jp, box, plant[P_DET_MIN])
+    if status == STATUS_OK or math.isfinite(p0 + p1 + p2 + v0 + v1 + v2):
+        state[S_P], state[S_P + 1], state[S_P + 2] = p0, p1, p2
+        state[S_PD], state[S_PD + 1], state[S_PD + 2] = v0, v1, v2
+    state[S_STEP], state[S_SEGMENT], state[S_STATUS] = step, hint, status
     for k in range(3):  # what the actuator pipeline holds for the next call's first `delay` substeps
-        state[_S_RATE_PREV + k] = dth_rate[k]
-        state[_S_DU_PREV + k] = du[k]
-    n = max(done, 1)
-    for k in range(3):
-        aux[A_P_REF + k] = ref[k]
-        aux[A_PD_REF + k] = ref[3 + k]
-        aux[A_TH + k] = th[k]
-        aux[A_THD + k] = thd[k]
-        aux[A_THR + k] = thr[k]
-        aux[A_THDR + k] = thdr[k]
-        aux[A_U + k] = u[k]
-        aux[A_UPD + k] = upd[k]
-        aux[A_W + k] = wind[k]
-        aux[A_UNOM + k] = unom[k]
-    for j in range(4):
-        aux[A_T + j] = ten[j]
-    aux[A_SAT] = sat0 / n
-    aux[A_SAT + 1] = sat1 / n
-    aux[A_SAT + 2] = sat2 / n
-    aux[A_MSE] = sq_sum / n
-    aux[A_MAXE] = math.sqrt(max_err)
-    aux[A_MINT] = min_t
-    aux[A_SLACK] = slack / n
-    aux[A_EN] = energy * dt
-    aux[A_MMSE] = mot_sq / (3 * n)
-    aux[A_NSUB] = done
-    aux[A_STATUS] = status
+        state[S_RATE_PREV + k] = dth_rate[k]
+        state[S_DU_PREV + k] = du[k]
+    _write_outputs(aux, ref, motors, wind, ten, sums, mot_sq, max(done, 1), dt, done, status)
     return done
 
 
-NLOG_CONST = NLOG
-
-
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def advance_batch(states, plants, ctrls, trajs, specs, gusts, du, dth, dth_rate, n_sub, aux):
     """Advance B independent systems (row b of every array) by ``n_sub`` substeps each."""
     empty_log = np.empty((0, NLOG_CONST))
@@ -747,7 +863,7 @@ def advance_batch(states, plants, ctrls, trajs, specs, gusts, du, dth, dth_rate,
         )
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract", "arcp", "nsz", "reassoc"})
+@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def ar1_filter(noise, a, x0):
     """x[0] = x0, x[k] = a x[k-1] + noise[k]: the Gauss-Markov recursion, compiled."""
     x = np.empty_like(noise)
@@ -759,77 +875,104 @@ def ar1_filter(noise, a, x0):
 
 
 # ==================================================================================================
-# Batched task step (observation, residuals, reward). It lives in this file on purpose: numba's
-# on-disk cache only watches the source file of each compiled function, so code that inlines the
-# kernel must sit in the kernel's file, or an edit here would leave a stale compiled copy behind.
+# Batched task step, shaped like dm_control's Environment.step: apply the action, step the physics,
+# then reward terms, observation and termination. It lives in this file on purpose: numba's on-disk
+# cache only watches the source file of each compiled function, so code that inlines the kernel or
+# freezes its layouts must sit in the kernel's file, or an edit here would leave a stale compiled copy.
 # ==================================================================================================
 # Observation scales: each entry is divided by its scale, then clipped to +-OBS_CLIP.
 E_POS, E_VEL, E_TH, E_THD = 0.01, 0.2, 0.01, 0.1
 E_VREF, E_PREVIEW1, E_PREVIEW2, E_WIND = 0.5, 0.05, 0.15, 100.0
 OBS_CLIP = 10.0
 PREVIEW_NEAR, PREVIEW_FAR = 0.1, 0.3  # reference preview horizons in the observation [s]
-
-_S_STEP = STATE["step"]
-_S_STATUS = STATE["status"]
-_P_DT = PLANT["dt"]
-_P_UMAX = PLANT["umax"]
-_P_BOX = PLANT["box"].start
+# Observation layout (name, size, meaning, unit, scale): the only declaration. _observe fills it,
+# core.OBS_FIELDS is this, and a test checks the env docstring's table against it.
+OBS_FIELDS = (
+    ("pos_error", 3, "measured carrier position minus reference", "m", E_POS),
+    ("vel_error", 3, "measured carrier velocity minus reference", "m/s", E_VEL),
+    ("motor_error", 3, "motor angle minus PD reference theta^o", "rad", E_TH),
+    ("motor_rate_error", 3, "motor rate minus reference rate", "rad/s", E_THD),
+    ("ref_position", 3, "reference position, box centre = 0, walls = +-1", "-", 1.0),
+    ("ref_velocity", 3, "reference velocity", "m/s", E_VREF),
+    ("preview_0.1s", 3, "p^o(t + 0.1 s) - p^o(t)", "m", E_PREVIEW1),
+    ("preview_0.3s", 3, "p^o(t + 0.3 s) - p^o(t)", "m", E_PREVIEW2),
+    ("pd_command", 3, "PD output before residual and saturation, / u_max", "-", 1.0),
+    ("saturation", 3, "fraction of the last period each motor was saturated", "-", 1.0),
+    ("residual", 3, "current residual / its bound", "-", 1.0),
+    ("phase", 1, "t / episode duration", "-", 1.0),
+)
+PRIVILEGED_FIELD = ("wind", 3, "wind force on the carrier (privileged)", "N", E_WIND)
+OBS, OBS_WIDTH = _layout(*((f[0], f[1]) for f in (*OBS_FIELDS, PRIVILEGED_FIELD)))
+OBS_DIM = OBS_WIDTH - PRIVILEGED_FIELD[1]
+O_POS_ERROR, O_VEL_ERROR, O_MOTOR_ERROR, O_MOTOR_RATE_ERROR, O_REF_POSITION, O_REF_VELOCITY = (
+    _start(OBS, k)
+    for k in ("pos_error", "vel_error", "motor_error", "motor_rate_error", "ref_position", "ref_velocity")
+)
+O_PREVIEW_NEAR, O_PREVIEW_FAR, O_PD_COMMAND, O_SATURATION, O_RESIDUAL, O_PHASE, O_WIND = (
+    _start(OBS, k) for k in ("preview_0.1s", "preview_0.3s", "pd_command", "saturation", "residual", "phase", "wind")
+)
 
 
 @njit(cache=True, error_model="numpy")
 def _reference_at(traj, t, seg, out):
     """Reference at an arbitrary time t (segment found from the start; ``seg`` is scratch)."""
     hint = 0
-    nseg = int(traj[0])
-    while hint + 1 < nseg and t >= traj[1 + (hint + 1) * SW]:
+    nseg = int(traj[TRAJ_N_MOVES])
+    while hint + 1 < nseg and t >= traj[TRAJ_MOVES + (hint + 1) * SW + MV_T0]:
         hint += 1
     _segment(traj, hint, seg)
     _reference(t, traj, hint, seg, out)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _clip_observation(o):
+    """Non-finite entries to 0, the rest clipped to +-OBS_CLIP."""
+    for j in range(o.shape[0]):
+        v = o[j]
+        if not math.isfinite(v):
+            o[j] = 0.0
+        elif v > OBS_CLIP:
+            o[j] = OBS_CLIP
+        elif v < -OBS_CLIP:
+            o[j] = -OBS_CLIP
+
+
 @njit(cache=True, error_model="numpy")
 def _observe(states, plants, trajs, aux, residual, noise, steps, pos_noise, vel_noise, duration, privileged, out):
-    ref1 = np.empty(9)
-    ref2 = np.empty(9)
-    seg = np.empty(12)
+    """Observation of every system (layout ``OBS_FIELDS``, then ``PRIVILEGED_FIELD`` if privileged)."""
+    ref1 = np.empty(REF_WIDTH)
+    ref2 = np.empty(REF_WIDTH)
+    seg = np.empty(SEG_WIDTH)
     for b in range(out.shape[0]):
-        st = states[b]
+        state = states[b]
         ax = aux[b]
-        pl = plants[b]
+        plant = plants[b]
         o = out[b]
-        t = st[_S_STEP] * pl[_P_DT]
+        t = state[S_STEP] * plant[P_DT]
         _reference_at(trajs[b], t + PREVIEW_NEAR, seg, ref1)
         _reference_at(trajs[b], t + PREVIEW_FAR, seg, ref2)
-        umax = pl[_P_UMAX]
-        box0 = _P_BOX
+        umax = plant[P_UMAX]
         j = min(steps[b], noise.shape[1] - 1)
         for k in range(3):
-            p_meas = st[k] + pos_noise * noise[b, j, k]
-            v_meas = st[3 + k] + vel_noise * noise[b, j, 3 + k]
-            half = 0.5 * pl[box0 + k]
+            p_meas = state[S_P + k] + pos_noise * noise[b, j, k]
+            v_meas = state[S_PD + k] + vel_noise * noise[b, j, 3 + k]
+            half = 0.5 * plant[P_BOX + k]
             centre = half if k < 2 else -half
-            o[k] = (p_meas - ax[A_P_REF + k]) / E_POS
-            o[3 + k] = (v_meas - ax[A_PD_REF + k]) / E_VEL
-            o[6 + k] = (ax[A_TH + k] - ax[A_THR + k]) / E_TH
-            o[9 + k] = (ax[A_THD + k] - ax[A_THDR + k]) / E_THD
-            o[12 + k] = (ax[A_P_REF + k] - centre) / half
-            o[15 + k] = ax[A_PD_REF + k] / E_VREF
-            o[18 + k] = (ref1[k] - ax[A_P_REF + k]) / E_PREVIEW1
-            o[21 + k] = (ref2[k] - ax[A_P_REF + k]) / E_PREVIEW2
-            o[24 + k] = ax[A_UPD + k] / umax
-            o[27 + k] = ax[A_SAT + k]
-            o[30 + k] = residual[b, k]
+            o[O_POS_ERROR + k] = (p_meas - ax[A_P_REF + k]) / E_POS
+            o[O_VEL_ERROR + k] = (v_meas - ax[A_PD_REF + k]) / E_VEL
+            o[O_MOTOR_ERROR + k] = (ax[A_TH + k] - ax[A_THR + k]) / E_TH
+            o[O_MOTOR_RATE_ERROR + k] = (ax[A_THD + k] - ax[A_THDR + k]) / E_THD
+            o[O_REF_POSITION + k] = (ax[A_P_REF + k] - centre) / half
+            o[O_REF_VELOCITY + k] = ax[A_PD_REF + k] / E_VREF
+            o[O_PREVIEW_NEAR + k] = (ref1[REF_POS + k] - ax[A_P_REF + k]) / E_PREVIEW1
+            o[O_PREVIEW_FAR + k] = (ref2[REF_POS + k] - ax[A_P_REF + k]) / E_PREVIEW2
+            o[O_PD_COMMAND + k] = ax[A_UPD + k] / umax
+            o[O_SATURATION + k] = ax[A_SAT + k]
+            o[O_RESIDUAL + k] = residual[b, k]
             if privileged:
-                o[34 + k] = ax[A_W + k] / E_WIND
-        o[33] = min(t / duration, 1.0)
-        for j in range(o.shape[0]):
-            v = o[j]
-            if not math.isfinite(v):
-                o[j] = 0.0
-            elif v > OBS_CLIP:
-                o[j] = OBS_CLIP
-            elif v < -OBS_CLIP:
-                o[j] = -OBS_CLIP
+                o[O_WIND + k] = ax[A_W + k] / E_WIND
+        o[O_PHASE] = min(t / duration, 1.0)
+        _clip_observation(o)
 
 
 # Column layout of TaskBatch.mem: one contiguous row per system, so that a step is one cheap call.
@@ -837,8 +980,8 @@ MEM, MEM_WIDTH = _layout(
     ("state", NS),
     ("plant", NP),
     ("ctrl", NQ),
-    ("traj", 1 + MAX_SEGMENTS * SW),
-    ("spec", 11),
+    ("traj", TRAJ_WIDTH),
+    ("spec", SPEC_WIDTH),
     ("aux", NA),
     ("du", 3),
     ("dth", 3),
@@ -853,14 +996,9 @@ M_Q0, M_Q1 = _M["ctrl"]
 M_T0, M_T1 = _M["traj"]
 M_W0, M_W1 = _M["spec"]
 M_A0, M_A1 = _M["aux"]
-M_DU, M_DTH, M_RATE, M_RES, M_PREV = (
-    _M["du"][0],
-    _M["dth"][0],
-    _M["dth_rate"][0],
-    _M["residual"][0],
-    _M["prev_action"][0],
-)
-# Layout of the per-batch configuration vector.
+M_DU, M_DTH, M_RATE, M_RES, M_PREV = (_M[k][0] for k in ("du", "dth", "dth_rate", "residual", "prev_action"))
+M_STATUS = M_S0 + S_STATUS
+# Layout of the per-batch configuration vector (TaskBatch.cfg), packed by name with pack(CFG, ...).
 MODE_SETPOINT, MODE_VOLTAGE, MODE_CARTESIAN, MODE_INTEGRAL = 0, 1, 2, 3
 CFG, CFG_WIDTH = _layout(
     ("mode", 1),
@@ -878,29 +1016,53 @@ CFG, CFG_WIDTH = _layout(
     ("cartesian_rate", 1),
     ("integral_gain", 1),
 )
+C_MODE, C_ALPHA, C_PERIOD, C_N_SUB, C_NUM, C_SHADOW, C_POS_NOISE, C_VEL_NOISE, C_DURATION, C_PRIVILEGED = (
+    _start(CFG, k)
+    for k in ("mode", "alpha", "period", "n_sub", "num", "shadow", "pos_noise", "vel_noise", "duration", "privileged")
+)
+C_BOUND, C_WEIGHTS, C_CARTESIAN_RATE, C_INTEGRAL_GAIN = (
+    _start(CFG, k) for k in ("bound", "weights", "cartesian_rate", "integral_gain")
+)
+# reward weights inside cfg's "weights" block (RewardWeights' field order)
+C_W_TRACKING, C_W_ERROR_SCALE, C_W_EFFORT, C_W_RATE, C_W_SATURATION, C_W_FAILURE = (C_WEIGHTS + j for j in range(6))
+# Reward terms (core.TERM_NAMES is this)
+TERM_NAMES = ("tracking", "improvement", "effort", "rate", "saturation", "failure")
+T_TRACKING, T_IMPROVEMENT, T_EFFORT, T_RATE, T_SATURATION, T_FAILURE = range(len(TERM_NAMES))
 
 
-@njit(cache=True, error_model="numpy")
-def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, reward):
-    """One agent step for every system: actions -> residuals -> kernel -> observation and reward.
-
-    Returns False (changing nothing) when an action is not finite.
-    """
-    mode = int(cfg[0])
-    alpha, period = cfg[1], cfg[2]
-    cart_step = cfg[19] * period  # largest change of the Cartesian offset per step [m]
-    n_sub, num = int(cfg[3]), int(cfg[4])
-    shadow = cfg[5] > 0.5
-    w_track, e_scale, w_effort, w_rate, w_sat, w_fail = cfg[13], cfg[14], cfg[15], cfg[16], cfg[17], cfg[18]
+@njit(cache=True, inline="always", error_model="numpy")
+def _actions_finite(actions, num):
     for b in range(num):
         for k in range(3):
             if not math.isfinite(actions[b, k]):
                 return False
-    Lq = np.empty(4)
-    Uq = np.empty((4, 5))
-    Jq = np.empty((3, 3))
-    jdq = np.empty(3)
-    for b in range(num):
+    return True
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _offset_to_motor_residual(row, cfg, period, Lq, Uq, Jq, jdq):
+    """Cartesian offset -> motor-angle residual, first order through the model's Jacobian at the
+    reference, J_nom(p^o) dp. Unlike IK(p^o + dp) - IK(p^o) it reaches every motor offset (Example 2
+    needs ones no nearby pose has). The ramp starts where the last one ended."""
+    ctrl = row[M_Q0:M_Q1]
+    p = M_A0 + A_P_REF
+    _geometry(row[p], row[p + 1], row[p + 2], 0.0, 0.0, 0.0, ctrl, Q_ANCHORS, Q_R, Lq, Uq, Jq, jdq)
+    for k in range(3):
+        target = Jq[k, 0] * row[M_RES] * cfg[C_BOUND] + Jq[k, 1] * row[M_RES + 1] * cfg[C_BOUND + 1]
+        target += Jq[k, 2] * row[M_RES + 2] * cfg[C_BOUND + 2]
+        start = row[M_DTH + k] + row[M_RATE + k] * period  # where the last ramp ended
+        row[M_DTH + k] = start
+        row[M_RATE + k] = (target - start) / period
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _apply_actions(actions, mem, cfg, obs, clipped):
+    """Clip each action to +-1 (counting clips) and turn it into the residuals of its action mode."""
+    mode = int(cfg[C_MODE])
+    alpha, period = cfg[C_ALPHA], cfg[C_PERIOD]
+    cart_step = cfg[C_CARTESIAN_RATE] * period  # largest change of the Cartesian offset per step [m]
+    Lq, Uq, Jq, jdq = np.empty(4), np.empty((4, 5)), np.empty((3, 3)), np.empty(3)
+    for b in range(int(cfg[C_NUM])):
         row = mem[b]
         was_clipped = False
         for k in range(3):
@@ -913,34 +1075,30 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
                 was_clipped = True
             actions[b, k] = a
             res = row[M_RES + k]
+            bound = cfg[C_BOUND + k]
             if mode == MODE_CARTESIAN:
-                new = min(1.0, max(-1.0, res + a * cart_step / cfg[10 + k]))
+                new = min(1.0, max(-1.0, res + a * cart_step / bound))
             elif mode == MODE_INTEGRAL:
                 # the action sets the gain of an integral loop on the camera error the agent just saw;
                 # never negative (positive feedback), so no action can destabilise the outer loop
-                gain = cfg[20] * max(a, 0.0)
-                new = min(1.0, max(-1.0, res - gain * obs[b, k] * E_POS * period / cfg[10 + k]))
+                gain = cfg[C_INTEGRAL_GAIN] * max(a, 0.0)
+                new = min(1.0, max(-1.0, res - gain * obs[b, O_POS_ERROR + k] * E_POS * period / bound))
             else:
                 new = res + alpha * (a - res)
             if mode == MODE_VOLTAGE:
-                row[M_DU + k] = new * cfg[10 + k]
+                row[M_DU + k] = new * bound
             elif mode == MODE_SETPOINT:
-                row[M_DTH + k] = res * cfg[10 + k]
-                row[M_RATE + k] = (new - res) * cfg[10 + k] / period
+                row[M_DTH + k] = res * bound
+                row[M_RATE + k] = (new - res) * bound / period
             row[M_RES + k] = new
         if mode == MODE_CARTESIAN or mode == MODE_INTEGRAL:
-            # first-order map through the model's Jacobian at the reference: J_nom(p^o) dp. Unlike
-            # IK(p^o + dp) - IK(p^o) it reaches every motor offset (Example 2 needs ones no nearby pose has).
-            ctrl = row[M_Q0:M_Q1]
-            p_ref = row[M_A0 + A_P_REF : M_A0 + A_P_REF + 3]
-            _geometry(p_ref[0], p_ref[1], p_ref[2], 0.0, 0.0, 0.0, ctrl, _Q_A, _Q_R, Lq, Uq, Jq, jdq)
-            for k in range(3):
-                target = Jq[k, 0] * row[M_RES] * cfg[10] + Jq[k, 1] * row[M_RES + 1] * cfg[11]
-                target += Jq[k, 2] * row[M_RES + 2] * cfg[12]
-                start = row[M_DTH + k] + row[M_RATE + k] * period  # where the last ramp ended
-                row[M_DTH + k] = start
-                row[M_RATE + k] = (target - start) / period
+            _offset_to_motor_residual(row, cfg, period, Lq, Uq, Jq, jdq)
         clipped[b] += was_clipped
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _physics_substeps(mem, gusts, n_sub):
+    """Every row (systems and their PD-only shadows) through ``n_sub`` kernel substeps."""
     empty_log = np.empty((0, NLOG_CONST))
     for b in range(mem.shape[0]):
         row = mem[b]
@@ -959,8 +1117,11 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
             empty_log,
             1,
         )
-    for b in range(num):
-        steps[b] += 1
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _observation(mem, noise, steps, cfg, obs):
+    num = int(cfg[C_NUM])
     _observe(
         mem[:num, M_S0:M_S1],
         mem[:num, M_P0:M_P1],
@@ -969,17 +1130,24 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
         mem[:num, M_RES : M_RES + 3],
         noise,
         steps,
-        cfg[6],
-        cfg[7],
-        cfg[8],
-        cfg[9] > 0.5,
+        cfg[C_POS_NOISE],
+        cfg[C_VEL_NOISE],
+        cfg[C_DURATION],
+        cfg[C_PRIVILEGED] > 0.5,
         obs,
     )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _reward_terms(actions, mem, cfg, terms, reward):
+    """Named reward terms (``TERM_NAMES``) and their sum; remembers the actions for the rate term."""
+    num = int(cfg[C_NUM])
+    w_track, e_scale = cfg[C_W_TRACKING], cfg[C_W_ERROR_SCALE]
     for b in range(num):
         row = mem[b]
         track = -w_track * math.log1p(math.sqrt(row[M_A0 + A_MSE]) / e_scale)
         improvement = 0.0
-        if shadow:
+        if cfg[C_SHADOW] > 0.5:
             improvement = w_track * math.log1p(math.sqrt(mem[num + b, M_A0 + A_MSE]) / e_scale) + track
             track = 0.0
         effort = 0.0
@@ -990,11 +1158,31 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
             rate += d * d
             row[M_PREV + k] = actions[b, k]
         sat = (row[M_A0 + A_SAT] + row[M_A0 + A_SAT + 1] + row[M_A0 + A_SAT + 2]) / 3.0
-        terms[b, 0] = track
-        terms[b, 1] = improvement
-        terms[b, 2] = -w_effort * effort / 3.0
-        terms[b, 3] = -w_rate * rate / 3.0
-        terms[b, 4] = -w_sat * sat
-        terms[b, 5] = -w_fail if row[M_S0 + _S_STATUS] != 0.0 else 0.0
-        reward[b] = terms[b, 0] + terms[b, 1] + terms[b, 2] + terms[b, 3] + terms[b, 4] + terms[b, 5]
+        terms[b, T_TRACKING] = track
+        terms[b, T_IMPROVEMENT] = improvement
+        terms[b, T_EFFORT] = -cfg[C_W_EFFORT] * effort / 3.0
+        terms[b, T_RATE] = -cfg[C_W_RATE] * rate / 3.0
+        terms[b, T_SATURATION] = -cfg[C_W_SATURATION] * sat
+        terms[b, T_FAILURE] = -cfg[C_W_FAILURE] if row[M_STATUS] != STATUS_OK else 0.0
+        total = terms[b, 0]
+        for j in range(1, len(TERM_NAMES)):
+            total += terms[b, j]
+        reward[b] = total
+
+
+@njit(cache=True, error_model="numpy")
+def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, reward):
+    """One agent step for every system, like dm_control's ``Environment.step``: apply the action, the
+    physics substeps, then observation and reward terms; termination is each row's ``S_STATUS``.
+
+    Returns False (changing nothing) when an action is not finite.
+    """
+    if not _actions_finite(actions, int(cfg[C_NUM])):
+        return False
+    _apply_actions(actions, mem, cfg, obs, clipped)
+    _physics_substeps(mem, gusts, int(cfg[C_N_SUB]))
+    for b in range(int(cfg[C_NUM])):
+        steps[b] += 1
+    _observation(mem, noise, steps, cfg, obs)
+    _reward_terms(actions, mem, cfg, terms, reward)
     return True

@@ -10,10 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .kernel import MAX_SEGMENTS, MOVE, SEGMENT_WIDTH, TRAJ_MOVES, TRAJ_N_MOVES, TRAJ_WIDTH
 from .params import CPRDParams
 
-MAX_SEGMENTS = 32
-SEGMENT_WIDTH = 9  # t0, duration, t_acc, p0 (3), p1 (3)
 PAPER_START = (0.3, 1.8, -0.2)
 PAPER_END = (0.9, 1.2, -0.9)
 PAPER_PEAK_SPEED = 0.494
@@ -115,11 +114,13 @@ class Trajectory:
         return p, v, a
 
     def pack(self) -> np.ndarray:
-        """Flat float64 array for the kernel: [n_moves, then SEGMENT_WIDTH values per move]."""
-        out = np.zeros(1 + MAX_SEGMENTS * SEGMENT_WIDTH)
-        out[0] = len(self.moves)
+        """Flat float64 array for the kernel: [n_moves, then one ``kernel.MOVE`` record per move]."""
+        out = np.zeros(TRAJ_WIDTH)
+        out[TRAJ_N_MOVES] = len(self.moves)
         for i, m in enumerate(self.moves):
-            out[1 + i * SEGMENT_WIDTH : 1 + (i + 1) * SEGMENT_WIDTH] = [m.t0, m.duration, m.t_acc, *m.p0, *m.p1]
+            record = out[TRAJ_MOVES + i * SEGMENT_WIDTH : TRAJ_MOVES + (i + 1) * SEGMENT_WIDTH]
+            for name, value in (("t0", m.t0), ("duration", m.duration), ("t_acc", m.t_acc), ("p0", m.p0), ("p1", m.p1)):
+                record[MOVE[name]] = value
         return out
 
 
