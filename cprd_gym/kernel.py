@@ -543,7 +543,7 @@ def _wind(t, spec, gust, has_sine, w1, w2, n_gust, wind):
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
-def _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, rope, mc, g, wind, M, b, acc, md, ten):
+def _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, inv_sr, mc, g, wind, M, b, acc, md, ten):
     """Rigid ropes: (mc I + J^T diag(Jr/share) J) p_ddot = J^T drive + mc g + W, solved exactly, and the
     segment tensions from the motor balance (2.8), M_d = (u - G_v theta_ddot - L_v theta_dot) / S_v."""
     for k in range(3):
@@ -563,7 +563,7 @@ def _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, rope, mc, g, wind
     for k in range(3):
         thdd = Jp[k, 0] * acc[0] + Jp[k, 1] * acc[1] + Jp[k, 2] * acc[2] + jdp[k]
         md[k] = (u[k] - plant[P_GV + k] * thdd - plant[P_LV + k] * thd[k]) * inv_sv[k]
-        b[k] = -md[k] * rope[k]  # generalized rope force f_k
+        b[k] = -md[k] * inv_sr[k]  # generalized rope force f_k
     ten[0] = b[2]
     ten[1] = b[0] + b[2]
     ten[2] = b[0] + b[1] + b[2]
@@ -645,9 +645,11 @@ def _log_row(row, t, p0, p1, p2, v0, v1, v2, mc, g, acc, wind, ctrl, ref, Lq, Up
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
-def _integrate(p0, p1, p2, v0, v1, v2, state, plant, elastic, n_inner, h, u, wind, Lp, Up, Jp, jdp, rope, acc):
+def _integrate(p0, p1, p2, v0, v1, v2, state, plant, elastic, n_inner, h, u, wind, plant_geometry, rope, acc):
     """Semi-implicit Euler over one substep in ``n_inner`` steps of h (elastic ropes re-evaluate their
-    forces at each inner state); ``rope`` = (tensions, winch forces, motor accelerations)."""
+    forces at each inner state); ``plant_geometry`` = (L, U, J, jd), ``rope`` = (tensions, winch forces,
+    motor accelerations)."""
+    Lp, Up, Jp, jdp = plant_geometry
     rope_t, rope_fm, thdd = rope
     for r in range(n_inner):
         if r > 0:  # elastic ropes only: re-evaluate the rope forces at the inner state
@@ -690,6 +692,19 @@ def _check_status(p0, p1, p2, v0, v1, v2, Jp, box, det_min):
     if abs(det_j) < det_min:
         return STATUS_SINGULAR
     return STATUS_OK
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _store_state(state, p0, p1, p2, v0, v1, v2, step, hint, status, dth_rate, du):
+    """Write the carrier state back (kept at its last finite value on failure) and what the actuator
+    pipeline holds for the next call's first ``delay`` substeps."""
+    if status == STATUS_OK or math.isfinite(p0 + p1 + p2 + v0 + v1 + v2):
+        state[S_P], state[S_P + 1], state[S_P + 2] = p0, p1, p2
+        state[S_PD], state[S_PD + 1], state[S_PD + 2] = v0, v1, v2
+    state[S_STEP], state[S_SEGMENT], state[S_STATUS] = step, hint, status
+    for k in range(3):
+        state[S_RATE_PREV + k] = dth_rate[k]
+        state[S_DU_PREV + k] = du[k]
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
@@ -749,8 +764,9 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
     th, thr, thd, thdr, u, upd = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     unom, mdn, md = np.zeros(3), np.zeros(3), np.zeros(3)
     rope_t, rope_fm, thdd_e = np.zeros(4), np.zeros(3), np.zeros(3)  # elastic ropes: tensions, winch forces, thdd
-    jr, drive, inv_sv, inv_rr, rope = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
+    jr, drive, inv_sv, inv_rr, inv_sr = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     motors = (th, thr, thd, thdr, u, unom, upd, md, mdn)
+    plant_geometry, rope = (Lp, Up, Jp, jdp), (rope_t, rope_fm, thdd_e)
     elastic = plant[P_ELASTIC] > 0.5
     n_inner = int(plant[P_N_INNER]) if elastic else 1
     delay = int(plant[P_DELAY])
@@ -770,7 +786,7 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
         drive[k] = 1.0 / (share * plant[P_SV + k])
         inv_sv[k] = 1.0 / plant[P_SV + k]
         inv_rr[k] = 1.0 / plant[P_RR + k]
-        rope[k] = 1.0 / (share * plant[P_R + k])  # 1 / (share R)
+        inv_sr[k] = 1.0 / (share * plant[P_R + k])  # 1 / (share R)
     p0, p1, p2 = state[S_P], state[S_P + 1], state[S_P + 2]
     v0, v1, v2 = state[S_PD], state[S_PD + 1], state[S_PD + 2]
     step, hint, status = state[S_STEP], int(state[S_SEGMENT]), int(state[S_STATUS])
@@ -797,7 +813,7 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
                 p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd_e, md, ten
             )
         else:
-            _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, rope, mc, g, wind, M, b, acc, md, ten)
+            _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, inv_sr, mc, g, wind, M, b, acc, md, ten)
             n_slack = 0
         sums = _statistics(p0, p1, p2, ref, u, thd, ten, n_slack, plant, inv_rr, umax, sums)
         if n_log > 0 and i % log_every == 0 and i // log_every < n_log:
@@ -807,36 +823,12 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
                 state[S_THETA_REF + k] += thdr[k] * dt
         h = dt / n_inner  # the rigid model and default elastic ropes take one step of dt
         p0, p1, p2, v0, v1, v2 = _integrate(
-            p0,
-            p1,
-            p2,
-            v0,
-            v1,
-            v2,
-            state,
-            plant,
-            elastic,
-            n_inner,
-            h,
-            u,
-            wind,
-            Lp,
-            Up,
-            Jp,
-            jdp,
-            (rope_t, rope_fm, thdd_e),
-            acc,
+            p0, p1, p2, v0, v1, v2, state, plant, elastic, n_inner, h, u, wind, plant_geometry, rope, acc
         )
         step += 1.0
         done += 1
         status = _check_status(p0, p1, p2, v0, v1, v2, Jp, box, plant[P_DET_MIN])
-    if status == STATUS_OK or math.isfinite(p0 + p1 + p2 + v0 + v1 + v2):
-        state[S_P], state[S_P + 1], state[S_P + 2] = p0, p1, p2
-        state[S_PD], state[S_PD + 1], state[S_PD + 2] = v0, v1, v2
-    state[S_STEP], state[S_SEGMENT], state[S_STATUS] = step, hint, status
-    for k in range(3):  # what the actuator pipeline holds for the next call's first `delay` substeps
-        state[S_RATE_PREV + k] = dth_rate[k]
-        state[S_DU_PREV + k] = du[k]
+    _store_state(state, p0, p1, p2, v0, v1, v2, step, hint, status, dth_rate, du)
     _write_outputs(aux, ref, motors, wind, ten, sums, mot_sq, max(done, 1), dt, done, status)
     return done
 
