@@ -1037,8 +1037,8 @@ def _offset_to_motor_residual(row, cfg, period, Lq, Uq, Jq, jdq):
     reference, J_nom(p^o) dp. Unlike IK(p^o + dp) - IK(p^o) it reaches every motor offset (Example 2
     needs ones no nearby pose has). The ramp starts where the last one ended."""
     ctrl = row[M_Q0:M_Q1]
-    p = M_A0 + A_P_REF
-    _geometry(row[p], row[p + 1], row[p + 2], 0.0, 0.0, 0.0, ctrl, Q_ANCHORS, Q_R, Lq, Uq, Jq, jdq)
+    p0, p1, p2 = row[M_A0 + A_P_REF], row[M_A0 + A_P_REF + 1], row[M_A0 + A_P_REF + 2]
+    _geometry(p0, p1, p2, 0.0, 0.0, 0.0, ctrl, Q_ANCHORS, Q_R, Lq, Uq, Jq, jdq)
     for k in range(3):
         target = Jq[k, 0] * row[M_RES] * cfg[C_BOUND] + Jq[k, 1] * row[M_RES + 1] * cfg[C_BOUND + 1]
         target += Jq[k, 2] * row[M_RES + 2] * cfg[C_BOUND + 2]

@@ -1,0 +1,185 @@
+"""The house rules the sources keep: packed layouts read by name, short functions, a kernel that
+numba's cache cannot hold stale, and an observation table that matches its declaration."""
+
+from __future__ import annotations
+
+import ast
+import re
+from pathlib import Path
+
+import pytest
+
+from cprd_gym import kernel as K
+from cprd_gym.env import CPRDEnv
+
+PACKAGE = Path(K.__file__).parent
+# Arrays whose columns are a packed layout (one system's row, or a batch with the system first).
+PACKED_NAMES = {"state", "states", "plant", "plants", "ctrl", "ctrls", "aux", "cfg", "spec", "specs", "mem", "row", "o"}
+SCANNED = ("kernel.py", "core.py", "env.py", "vector.py", "sb3.py")
+MAX_FUNCTION_LINES = 100
+# Functions still longer than that, with who shortens them (remove an entry once it is short).
+LONG_FUNCTIONS_PENDING = {("core.py", "__init__")}  # TaskBatch.__init__: its validation moves out in issue 11
+
+
+def _name(node: ast.expr) -> str | None:
+    if isinstance(node, ast.Name):
+        return node.id
+    if isinstance(node, ast.Attribute):
+        return node.attr
+    return None
+
+
+BATCH_NAMES = {"states", "plants", "ctrls", "specs", "mem"}
+
+
+def _is_layout_offset(node: ast.expr) -> bool:
+    """An expression that contains a named layout offset (an upper-case constant such as ``A_SAT``)."""
+    return any(isinstance(n, ast.Name) and n.id.isupper() for n in ast.walk(node)) or (
+        isinstance(node, ast.Subscript) and _name(node.value) is not None and _name(node.value).isupper()
+    )
+
+
+def _raw_literal(node: ast.AST | None) -> bool:
+    """True when an integer literal in ``node`` is not a component added to a named offset: ``S_P + 1``
+    (the second component of field p) is by name, ``24 + k`` or ``9`` is not."""
+    if node is None:
+        return False
+    if isinstance(node, ast.Constant):
+        return isinstance(node.value, int) and not isinstance(node.value, bool)
+    if isinstance(node, ast.BinOp) and isinstance(node.op, ast.Add) and isinstance(node.right, ast.Constant):
+        return not _is_layout_offset(node.left) or _raw_literal(node.left)
+    return any(_raw_literal(child) for child in ast.iter_child_nodes(node))
+
+
+def raw_subscripts(source: str) -> list[str]:
+    """``name[...]`` of a packed array whose field index holds an integer literal that is not a
+    component of a named field (``state[9]``, ``o[24 + k]``, ``cfg[:10]``, ``states[0, 9]``). For a
+    batch (``states``, ``mem``, ``self.aux``) the first index is the system
+    axis, not a field."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        name = _name(node.value) if isinstance(node, ast.Subscript) else None
+        if name not in PACKED_NAMES:
+            continue
+        batch = name in BATCH_NAMES or (name == "aux" and isinstance(node.value, ast.Attribute))
+        index = node.slice
+        if isinstance(index, ast.Tuple):
+            fields = index.elts[1:] if batch else index.elts
+        else:
+            fields = [] if batch else [index]
+        for field in fields:
+            parts = [field.lower, field.upper, field.step] if isinstance(field, ast.Slice) else [field]
+            if any(_raw_literal(p) for p in parts):
+                found.append(f"line {node.lineno}: {ast.unparse(node)}")
+    return found
+
+
+@pytest.mark.parametrize("module", SCANNED)
+def test_packed_layouts_are_read_by_name(module):
+    assert raw_subscripts((PACKAGE / module).read_text()) == []
+
+
+def test_the_scan_catches_raw_subscripts():
+    bad = "state[9]\no[24 + k]\nself.cfg[:10] = x\nstates[0, 9]\nstate[6 + k]\nrow[1 + M_A0]\nself.aux[0, 0:3]\n"
+    good = (
+        "state[S_STEP]\no[O_RESIDUAL + k]\nstates[b]\nstates[0, S_STEP]\nmem[:num, M_S0:M_S1]\nlog[i]\n"
+        "aux[A_SAT + 1]\nrow[M_A0 + A_P_REF + 2]\nself.states[i : i + 1]\nstate[STATE['p']]\n"
+    )
+    assert len(raw_subscripts(bad)) == 7
+    assert raw_subscripts(good) == []
+
+
+def _functions(tree: ast.AST):
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            yield node
+
+
+def test_no_function_is_longer_than_100_lines():
+    long = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for fn in _functions(ast.parse(path.read_text())):
+            lines = fn.end_lineno - fn.lineno + 1
+            if lines > MAX_FUNCTION_LINES and (path.name, fn.name) not in LONG_FUNCTIONS_PENDING:
+                long.append(f"{path.relative_to(PACKAGE)}:{fn.name} ({lines} lines)")
+    assert long == []
+
+
+def test_kernel_functions_are_short():
+    tree = ast.parse((PACKAGE / "kernel.py").read_text())
+    assert max(fn.end_lineno - fn.lineno + 1 for fn in _functions(tree)) <= MAX_FUNCTION_LINES
+
+
+def test_kernel_imports_no_constants_from_the_package():
+    """numba's cache keys a compiled function on its own file only: a constant it freezes that lived
+    in another module could change without invalidating it. So kernel.py imports nothing of ours."""
+    tree = ast.parse((PACKAGE / "kernel.py").read_text())
+    ours = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.level > 0 or (node.module or "").startswith("cprd_gym")):
+            ours.append(ast.unparse(node))
+        elif isinstance(node, ast.Import) and any(a.name.startswith("cprd_gym") for a in node.names):
+            ours.append(ast.unparse(node))
+    assert ours == []
+
+
+def test_widths_other_modules_use_come_from_the_kernel():
+    from cprd_gym import disturbances, trajectory
+
+    assert trajectory.MAX_SEGMENTS is K.MAX_SEGMENTS and trajectory.SEGMENT_WIDTH is K.SEGMENT_WIDTH
+    assert disturbances.SPEC_WIDTH == K.SPEC_WIDTH
+    assert K.MEM["traj"].stop - K.MEM["traj"].start == K.TRAJ_WIDTH
+    assert K.MEM["spec"].stop - K.MEM["spec"].start == K.SPEC_WIDTH
+
+
+def test_the_disturbance_spec_is_packed_by_name():
+    from cprd_gym.disturbances import Disturbance
+
+    spec, _ = Disturbance(constant=(1.0, 2.0, 3.0), sine_amplitude=(4.0, 0.0, 0.0), sine_freqs=(2.0, 16.0)).sample(
+        None, 0.01
+    )
+    assert spec[K.SPEC["constant"]].tolist() == [1.0, 2.0, 3.0]
+    assert spec[K.SPEC["sine_amplitude"]].tolist() == [4.0, 0.0, 0.0]
+    assert (spec[K.W_F1], spec[K.W_F2], spec[K.W_HAS_SINE], spec[K.W_N_GUST]) == (2.0, 16.0, 1.0, 0.0)
+
+
+def test_status_codes_are_named_once():
+    assert sorted(K.STATUS_NAMES) == [
+        K.STATUS_OK,
+        K.STATUS_NONFINITE,
+        K.STATUS_LEFT_BOX,
+        K.STATUS_ANCHOR_PLANE,
+        K.STATUS_SINGULAR,
+    ]
+    assert len(set(K.STATUS_NAMES.values())) == len(K.STATUS_NAMES)
+
+
+def _docstring_table() -> list[tuple[int, int, str, float]]:
+    """(first, last, unit, scale) of every row of the CPRDEnv docstring's observation table."""
+    section = CPRDEnv.__doc__.split("## Observation Space")[1].split("##")[0]
+    rows = []
+    for line in section.splitlines():
+        match = re.match(r"\s*\|\s*(\d+)(?:-(\d+))?\s*\|[^|]*\|\s*([^|]+?)\s*\|\s*([0-9.]+)\s*\|", line)
+        if match:
+            first, last, unit, scale = match.groups()
+            rows.append((int(first), int(last or first), unit, float(scale)))
+    return rows
+
+
+def test_the_env_docstring_observation_table_matches_the_declaration():
+    from cprd_gym import core
+
+    assert core.OBS_FIELDS is K.OBS_FIELDS and core.PRIVILEGED_FIELD is K.PRIVILEGED_FIELD
+    declared, start = [], 0
+    for _, size, _, unit, scale in (*K.OBS_FIELDS, K.PRIVILEGED_FIELD):
+        declared.append((start, start + size - 1, unit, scale))
+        start += size
+    assert _docstring_table() == declared
+    assert f"Box(-10, 10, ({K.OBS_DIM},), float32)" in CPRDEnv.__doc__
+    assert f"({K.OBS_DIM + K.PRIVILEGED_FIELD[1]} with ``privileged=True``)" in CPRDEnv.__doc__
+
+
+def test_observation_offsets_follow_the_declared_order():
+    offsets = [K.OBS[name] if isinstance(K.OBS[name], int) else K.OBS[name].start for name, *_ in K.OBS_FIELDS]
+    assert offsets == sorted(offsets) and offsets[0] == K.O_POS_ERROR == 0
+    assert (K.O_RESIDUAL, K.O_PHASE, K.O_WIND) == (30, 33, K.OBS_DIM)
