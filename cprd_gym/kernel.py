@@ -708,10 +708,11 @@ def _store_state(state, p0, p1, p2, v0, v1, v2, step, hint, status, dth_rate, du
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
-def _write_outputs(aux, ref, motors, wind, ten, sums, mot_sq, n, dt, done, status):
+def _write_outputs(aux, ref, motors, wind, ten, sums, mot_sq, done, dt, status):
     """Per-call outputs (layout ``AUX``): last-substep values and the statistics over ``n`` substeps
     (``sums`` as returned by _statistics, ``mot_sq`` by _pd_law)."""
     th, thr, thd, thdr, u, unom, upd, _, _ = motors
+    n = max(done, 1)
     for k in range(3):
         aux[A_P_REF + k] = ref[k]
         aux[A_PD_REF + k] = ref[REF_VEL + k]
@@ -739,97 +740,183 @@ def _write_outputs(aux, ref, motors, wind, ten, sums, mot_sq, n, dt, done, statu
     aux[A_STATUS] = status
 
 
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _add_sines(t, spec, w1, w2, wind):
+    """The disturbance's two sines at t (the paper's wind)."""
+    sw = math.sin(w1 * t) + math.sin(w2 * t)
+    wind[0] += spec[W_SINE_AMPLITUDE] * sw
+    wind[1] += spec[W_SINE_AMPLITUDE + 1] * sw
+    wind[2] += spec[W_SINE_AMPLITUDE + 2] * sw
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _add_gusts(t, spec, gust, n_gust, wind):
+    """The gust samples at t, interpolated linearly (held at the last one past the end)."""
+    kf = t / spec[W_GUST_DT]
+    kg = int(kf)
+    if kg > n_gust - 2:
+        kg = n_gust - 2
+        kf = kg + 1.0
+    fr = kf - kg
+    for k in range(3):
+        wind[k] += gust[kg, k] * (1.0 - fr) + gust[kg + 1, k] * fr
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _coupled_reference_angles(Lq, Ldq, irq0, irq1, irq2, thr, thdr):
+    """Coupled frame (Example 1): theta^o = IK(p^o), theta_dot^o = J_d p_dot^o, from the model's lengths."""
+    thr[0] = (Lq[1] + Lq[2]) * irq0
+    thr[1] = (Lq[2] + Lq[3]) * irq1
+    thr[2] = (Lq[0] + Lq[1] + Lq[2] + Lq[3]) * irq2
+    thdr[0] = (Ldq[1] + Ldq[2]) * irq0
+    thdr[1] = (Ldq[2] + Ldq[3]) * irq1
+    thdr[2] = (Ldq[0] + Ldq[1] + Ldq[2] + Ldq[3]) * irq2
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _uncoupled_reference_angles(state, Jq, ref, thr, thdr):
+    """Uncoupled frame (Example 2): theta_dot^o = J_d(+) p_dot^o, integrated in the state."""
+    for k in range(3):
+        thr[k] = state[S_THETA_REF + k]
+        thdr[k] = Jq[k, k] * ref[REF_VEL + k]
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _encoders_elastic(state, ctrl, th, thd):
+    """Elastic ropes: encoder angles (the motors' own state + homing offset) and motor rates."""
+    for k in range(3):
+        th[k] = state[S_THETA + k] + ctrl[Q_OFFSET + k]
+        thd[k] = state[S_THETA_DOT + k]
+
+
+@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+def _encoders_rigid(v0, v1, v2, ctrl, ir0, ir1, ir2, Lp, Jp, th, thd):
+    """Rigid ropes: encoder angles and motor rates from the plant geometry at the carrier's pose."""
+    th[0] = (Lp[1] + Lp[2]) * ir0 + ctrl[Q_OFFSET]
+    th[1] = (Lp[2] + Lp[3]) * ir1 + ctrl[Q_OFFSET + 1]
+    th[2] = (Lp[0] + Lp[1] + Lp[2] + Lp[3]) * ir2 + ctrl[Q_OFFSET + 2]
+    for k in range(3):
+        thd[k] = Jp[k, 0] * v0 + Jp[k, 1] * v1 + Jp[k, 2] * v2
+
+
+ADVANCE_ARGS = """Arguments of :func:`advance`:
+
+:param state: (NS,) system state, updated in place.
+:param plant, ctrl: (NP,), (NQ,) packed true plant and controller model.
+:param traj: packed :class:`~cprd_gym.trajectory.Trajectory`.
+:param spec, gust: packed disturbance (see :mod:`cprd_gym.disturbances`).
+:param du: (3,) voltage residual added to the PD output before saturation [V].
+:param dth: (3,) residual added to the PD's motor-angle reference at the first substep [rad].
+:param dth_rate: (3,) rate of that residual [rad/s]: it ramps as dth + dth_rate (t - t_start), so a
+    new residual never steps. The rate is deliberately not added to the PD's velocity reference:
+    residuals driven by noisy measurements would be differentiated into K_lv-amplified chatter,
+    while the velocity term now damps fast residual changes.
+:param aux: (NA,) outputs of this call (last-substep values and chunk statistics).
+:param log: (n_log, NLOG) log rows, one every ``log_every`` substeps; pass an empty (0, NLOG) array
+    to disable logging.
+"""
+
+
 @njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
 def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux, log, log_every):
-    """Advance one system by up to ``n_sub`` substeps (stops early on a failure status).
+    """Advance one system by up to ``n_sub`` substeps (stops early on a failure status); see ``ADVANCE_ARGS``.
 
-    :param state: (NS,) system state, updated in place.
-    :param plant, ctrl: (NP,), (NQ,) packed true plant and controller model.
-    :param traj: packed :class:`~cprd_gym.trajectory.Trajectory`.
-    :param spec, gust: packed disturbance (see :mod:`cprd_gym.disturbances`).
-    :param du: (3,) voltage residual added to the PD output before saturation [V].
-    :param dth: (3,) residual added to the PD's motor-angle reference at the first substep [rad].
-    :param dth_rate: (3,) rate of that residual [rad/s]: it ramps as dth + dth_rate (t - t_start), so a
-        new residual never steps. The rate is deliberately not added to the PD's velocity reference:
-        residuals driven by noisy measurements would be differentiated into K_lv-amplified chatter,
-        while the velocity term now damps fast residual changes.
-    :param aux: (NA,) outputs of this call (last-substep values and chunk statistics).
-    :param log: (n_log, NLOG) log rows, one every ``log_every`` substeps; pass an empty (0, NLOG) array
-        to disable logging.
+    The loop runs the phases in order: reference frame, measurement, PD law, wind, rigid or elastic
+    dynamics, statistics, log row, integration, status; then the state and the outputs are written.
     """
     Lp, Lq, Ldq, ten = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
     Up, Uq, Jp, Jq, M = np.empty((4, 5)), np.empty((4, 5)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     jdp, jdq, b, acc, wind = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     ref, seg = np.empty(REF_WIDTH), np.empty(SEG_WIDTH)
-    th, thr, thd, thdr, u, upd = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    unom, mdn, md = np.zeros(3), np.zeros(3), np.zeros(3)
+    thr, thdr, unom, mdn, md = np.empty(3), np.empty(3), np.zeros(3), np.zeros(3), np.zeros(3)
+    u, upd, thd, th = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     rope_t, rope_fm, thdd_e = np.zeros(4), np.zeros(3), np.zeros(3)  # elastic ropes: tensions, winch forces, thdd
-    jr, drive, inv_sv, inv_rr, inv_sr = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    motors = (th, thr, thd, thdr, u, unom, upd, md, mdn)
-    plant_geometry, rope = (Lp, Up, Jp, jdp), (rope_t, rope_fm, thdd_e)
-    elastic = plant[P_ELASTIC] > 0.5
+    elastic, delay = plant[P_ELASTIC] > 0.5, int(plant[P_DELAY])
     n_inner = int(plant[P_N_INNER]) if elastic else 1
-    delay = int(plant[P_DELAY])
     # Loop invariants are read into scalars before the loop, as when the golden episodes were recorded:
     # under "reassoc" LLVM orders a sum by where its operands come from, so moving a load changes bits.
     dt, mc, share, g, umax = plant[P_DT], plant[P_MC], plant[P_SHARE], plant[P_G], plant[P_UMAX]
     coupled, ff = ctrl[Q_COUPLED] > 0.5, ctrl[Q_FEEDFORWARD] > 0.5
     n_log = log.shape[0]
-    do_nominal = ff or n_log > 0
+    do_nominal = ff or n_log > 0  # the nominal voltage u^o is needed for feedforward and the log
     has_sine, n_gust = spec[W_HAS_SINE] > 0.5, int(spec[W_N_GUST])
     w1, w2 = 2.0 * math.pi * spec[W_F1], 2.0 * math.pi * spec[W_F2]
-    box = (plant[P_BOX], plant[P_BOX + 1], plant[P_BOX + 2], plant[P_MARGIN], plant[P_Z_MIN])
-    irq = (1.0 / ctrl[Q_R], 1.0 / ctrl[Q_R + 1], 1.0 / ctrl[Q_R + 2])
-    ir = (1.0 / plant[P_R], 1.0 / plant[P_R + 1], 1.0 / plant[P_R + 2])
+    box_d, box_s, box_v = plant[P_BOX], plant[P_BOX + 1], plant[P_BOX + 2]
+    margin, z_min = plant[P_MARGIN], plant[P_Z_MIN]
+    irq0, irq1, irq2 = 1.0 / ctrl[Q_R], 1.0 / ctrl[Q_R + 1], 1.0 / ctrl[Q_R + 2]
+    ir0, ir1, ir2 = 1.0 / plant[P_R], 1.0 / plant[P_R + 1], 1.0 / plant[P_R + 2]
+    jr, drive, inv_sv, inv_rr, rope = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for k in range(3):  # motor constants; inlined by hand: as a function its divisions round differently
         jr[k] = plant[P_GV + k] / plant[P_SV + k] / share  # reflected rotor inertia / share
         drive[k] = 1.0 / (share * plant[P_SV + k])
         inv_sv[k] = 1.0 / plant[P_SV + k]
         inv_rr[k] = 1.0 / plant[P_RR + k]
-        inv_sr[k] = 1.0 / (share * plant[P_R + k])  # 1 / (share R)
+        rope[k] = 1.0 / (share * plant[P_R + k])  # 1 / (share R)
     p0, p1, p2 = state[S_P], state[S_P + 1], state[S_P + 2]
     v0, v1, v2 = state[S_PD], state[S_PD + 1], state[S_PD + 2]
     step, hint, status = state[S_STEP], int(state[S_SEGMENT]), int(state[S_STATUS])
     _segment(traj, hint, seg)
-    sums = (0.0, 0.0, 0.0, 0.0, 0.0, math.inf, 0.0, 0.0)  # see _statistics
-    mot_sq = 0.0
-    done = 0
+    sat0, sat1, sat2, sq_sum, max_err, min_t, slack, energy = 0.0, 0.0, 0.0, 0.0, 0.0, math.inf, 0.0, 0.0
+    mot_sq, done = 0.0, 0
+    # fmt: off
     for i in range(n_sub):
         if status != STATUS_OK:
             break
         t = step * dt
-        hint = _reference_frame(
-            t, traj, hint, seg, ref, state, ctrl, coupled, do_nominal, irq, Lq, Ldq, Uq, Jq, jdq, thr, thdr
-        )
+        # reference frame (the controller's model) -------------------------------------------------------
+        hint = _reference(t, traj, hint, seg, ref)
+        if coupled:
+            _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Lq, Ldq)
+        if do_nominal or not coupled:
+            _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Q_R, Lq, Uq, Jq, jdq)
+        if coupled:
+            _coupled_reference_angles(Lq, Ldq, irq0, irq1, irq2, thr, thdr)
+        else:
+            _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
         if do_nominal:
             _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b, acc, unom, mdn)
-        _measure(p0, p1, p2, v0, v1, v2, state, plant, ctrl, elastic, ir, Lp, Up, Jp, jdp, th, thd)
-        mot_sq = _pd_law(
-            i, delay, dt, state, ctrl, ff, umax, thr, thdr, th, thd, unom, du, dth, dth_rate, upd, u, mot_sq
-        )
-        _wind(t, spec, gust, has_sine, w1, w2, n_gust, wind)
-        if elastic:
-            n_slack = _elastic_dynamics(
-                p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd_e, md, ten
-            )
+        if elastic:  # measurement: encoders (true angle + homing offset) and motor rates
+            for k in range(3):
+                th[k] = state[S_THETA + k] + ctrl[Q_OFFSET + k]
+                thd[k] = state[S_THETA_DOT + k]
         else:
-            _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, inv_sr, mc, g, wind, M, b, acc, md, ten)
+            _geometry(p0, p1, p2, v0, v1, v2, plant, P_ANCHORS, P_R, Lp, Up, Jp, jdp)
+            th[0] = (Lp[1] + Lp[2]) * ir0 + ctrl[Q_OFFSET]
+            th[1] = (Lp[2] + Lp[3]) * ir1 + ctrl[Q_OFFSET + 1]
+            th[2] = (Lp[0] + Lp[1] + Lp[2] + Lp[3]) * ir2 + ctrl[Q_OFFSET + 2]
+            for k in range(3):
+                thd[k] = Jp[k, 0] * v0 + Jp[k, 1] * v1 + Jp[k, 2] * v2
+        mot_sq = _pd_law(i, delay, dt, state, ctrl, ff, umax, thr, thdr, th, thd, unom, du, dth, dth_rate, upd, u,
+                         mot_sq)
+        wind[0], wind[1], wind[2] = spec[W_CONSTANT], spec[W_CONSTANT + 1], spec[W_CONSTANT + 2]  # wind
+        if has_sine:
+            _add_sines(t, spec, w1, w2, wind)
+        if n_gust > 0:
+            _add_gusts(t, spec, gust, n_gust, wind)
+        if elastic:
+            n_slack = _elastic_dynamics(p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t,
+                                        rope_fm, acc, thdd_e, md, ten)
+        else:
+            _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, rope, mc, g, wind, M, b, acc, md, ten)
             n_slack = 0
-        sums = _statistics(p0, p1, p2, ref, u, thd, ten, n_slack, plant, inv_rr, umax, sums)
+        sat0, sat1, sat2, sq_sum, max_err, min_t, slack, energy = _statistics(
+            p0, p1, p2, ref, u, thd, ten, n_slack, plant, inv_rr, umax,
+            (sat0, sat1, sat2, sq_sum, max_err, min_t, slack, energy))
         if n_log > 0 and i % log_every == 0 and i // log_every < n_log:
-            _log_row(log[i // log_every], t, p0, p1, p2, v0, v1, v2, mc, g, acc, wind, ctrl, ref, Lq, Up, motors, ten)
+            _log_row(log[i // log_every], t, p0, p1, p2, v0, v1, v2, mc, g, acc, wind, ctrl, ref, Lq, Up,
+                     (th, thr, thd, thdr, u, unom, upd, md, mdn), ten)
         if not coupled:  # the uncoupled reference frame integrates theta_dot^o = J_d(+) p_dot^o
             for k in range(3):
                 state[S_THETA_REF + k] += thdr[k] * dt
-        h = dt / n_inner  # the rigid model and default elastic ropes take one step of dt
-        p0, p1, p2, v0, v1, v2 = _integrate(
-            p0, p1, p2, v0, v1, v2, state, plant, elastic, n_inner, h, u, wind, plant_geometry, rope, acc
-        )
-        step += 1.0
-        done += 1
-        status = _check_status(p0, p1, p2, v0, v1, v2, Jp, box, plant[P_DET_MIN])
+        h = dt / n_inner  # integration: the rigid model and default elastic ropes take one step of dt
+        p0, p1, p2, v0, v1, v2 = _integrate(p0, p1, p2, v0, v1, v2, state, plant, elastic, n_inner, h, u, wind,
+                                            (Lp, Up, Jp, jdp), (rope_t, rope_fm, thdd_e), acc)
+        step, done = step + 1.0, done + 1
+        status = _check_status(p0, p1, p2, v0, v1, v2, Jp, (box_d, box_s, box_v, margin, z_min), plant[P_DET_MIN])
+    # fmt: on
     _store_state(state, p0, p1, p2, v0, v1, v2, step, hint, status, dth_rate, du)
-    _write_outputs(aux, ref, motors, wind, ten, sums, mot_sq, max(done, 1), dt, done, status)
+    sums = (sat0, sat1, sat2, sq_sum, max_err, min_t, slack, energy)
+    _write_outputs(aux, ref, (th, thr, thd, thdr, u, unom, upd, md, mdn), wind, ten, sums, mot_sq, done, dt, status)
     return done
 
 
