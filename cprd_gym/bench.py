@@ -133,22 +133,31 @@ def numpy_loop_ns(params: CPRDParams, substeps: int = 2000) -> float:
     return (time.perf_counter() - t0) / substeps * 1e9
 
 
+# Targets of issue 11: kernel time / C loop time at most, env rate / C limit at least.
+TARGETS = {"kernel, 1 system": ("<=", 1.3), "kernel, batch of 64": ("<=", 1.1), "single env": (">=", 0.60),
+           "vector env": (">=", 0.90)}  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--substeps", type=int, default=2_000_000, help="substeps timed per measurement")
+    parser.add_argument("--repeats", type=int, default=5, help="rounds per figure; the best one counts")
     parser.add_argument("--no-env", action="store_true", help="skip the Gymnasium env measurements")
     args = parser.parse_args(argv)
+    print(f"{time.strftime('%Y-%m-%d %H:%M:%S %Z')}, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     params = CPRDParams(u_max=48.0)  # the C loop's limit, so that neither saturates differently
-    c_ns = c_limit_ns()
+    c_ns = c_limit_ns(repeats=args.repeats)
+    n, r = args.substeps, args.repeats
+    single, batch = kernel_single_ns(params, total=n, repeats=r), kernel_batch_ns(params, total=n, repeats=r)
     rows = [
-        ("kernel, 1 system, 100 substeps/call", kernel_single_ns(params, total=args.substeps)),
-        ("kernel, batch of 64, per system", kernel_batch_ns(params, total=args.substeps)),
+        ("kernel, 1 system, 100 substeps/call", single),
+        ("kernel, batch of 64, per system", batch),
         ("pure numpy loop", numpy_loop_ns(params)),
     ]
     elastic = params.replace(rope_model="elastic", load_share=1.0)
     rows += [
-        ("elastic ropes, 1 system, 100 substeps/call", kernel_single_ns(elastic, total=args.substeps)),
-        ("elastic ropes, batch of 64, per system", kernel_batch_ns(elastic, total=args.substeps)),
+        ("elastic ropes, 1 system, 100 substeps/call", kernel_single_ns(elastic, total=n, repeats=r)),
+        ("elastic ropes, batch of 64, per system", kernel_batch_ns(elastic, total=n, repeats=r)),
     ]
     print(
         f"C limit (gcc -O2 -march=native): {c_ns:.1f} ns/substep"
@@ -159,12 +168,18 @@ def main(argv: list[str] | None = None) -> None:
     for name, ns in rows:
         ratio = f"{ns / c_ns:8.2f}" if c_ns else "     n/a"
         print(f"{name:45s} {ns:12.1f} {ratio}")
+    ratios = {"kernel, 1 system": single / c_ns, "kernel, batch of 64": batch / c_ns} if c_ns else {}
     if not args.no_env:
-        try:
-            from .env_bench import print_env_bench
-        except ImportError:
-            return
-        print_env_bench(c_ns)
+        from .env_bench import print_env_bench
+
+        ratios |= print_env_bench(c_ns, repeats=r)
+    if ratios:
+        print(f"\n{'issue 11 target':25s} {'ratio':>7s} {'target':>8s}")
+        for name, ratio in ratios.items():
+            op, bound = TARGETS[name]
+            met = ratio <= bound if op == "<=" else ratio >= bound
+            print(f"{name:25s} {ratio:7.2f} {op + ' ' + str(bound):>8s}  {'met' if met else 'NOT met'}")
+    print(f"load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
 
 
 if __name__ == "__main__":

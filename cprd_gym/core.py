@@ -45,6 +45,8 @@ MODE_CODES = {
     "voltage": K.MODE_VOLTAGE,
 }
 REWARD_MODES = ("tracking", "pd_relative")
+_STATE_P, _AUX_P_REF, _AUX_THETA = K.STATE["p"], K.AUX["p_ref"], K.AUX["theta"]
+_AUX_THETA_REF, _AUX_U, _AUX_SAT = K.AUX["theta_ref"], K.AUX["u"], K.AUX["sat_frac"]
 # The observation's fields (OBS_FIELDS, PRIVILEGED_FIELD, OBS_DIM) and the reward terms (TERM_NAMES) are
 # declared in kernel.py, beside the compiled code that fills them.
 # Context fields, filtered from the camera error over the last CONTEXT_TAU seconds by the task layer
@@ -473,19 +475,20 @@ class TaskBatch:
         return info
 
     def info_one(self, i: int) -> dict:
-        """Info of system i as plain values (the single env's info dict)."""
+        """Info of system i as plain values (the single env's info dict; the single env's hot path)."""
         ax = self.aux[i].copy()
         st = self.states[i]
         vals = ax.tolist()
+        saturation = ax[_AUX_SAT]
         info = {
             "t": st[S_STEP] * self._dt,
-            "p": st[K.STATE["p"]].copy(),
-            "p_ref": ax[K.AUX["p_ref"]],
-            "theta": ax[K.A_TH : K.A_TH + 3],
-            "theta_ref": ax[K.A_THR : K.A_THR + 3],
-            "u": ax[K.A_U : K.A_U + 3],
-            "saturation_fraction": ax[K.A_SAT : K.A_SAT + 3],
-            "saturated": ax[K.A_SAT : K.A_SAT + 3] > 0,
+            "p": st[_STATE_P].copy(),
+            "p_ref": ax[_AUX_P_REF],
+            "theta": ax[_AUX_THETA],
+            "theta_ref": ax[_AUX_THETA_REF],
+            "u": ax[_AUX_U],
+            "saturation_fraction": saturation,
+            "saturated": saturation > 0,
             "tracking_error": math.sqrt(vals[K.A_MSE]),
             "max_error": vals[K.A_MAXE],
             "motor_error": math.sqrt(vals[K.A_MMSE]),
@@ -494,7 +497,7 @@ class TaskBatch:
             "slack_fraction": vals[K.A_SLACK],
             "min_tension": vals[K.A_MINT],
             "clipped_actions": int(self.clipped[i]),
-            "termination_reason": K.STATUS_NAMES.get(int(st[S_STATUS]), ""),
+            "termination_reason": K.STATUS_NAMES.get(int(vals[K.A_STATUS]), ""),
         }
         if self.shadow:
             info["pd_tracking_error"] = math.sqrt(self.aux[self.num + i, K.A_MSE])

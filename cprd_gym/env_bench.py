@@ -13,8 +13,16 @@ import numpy as np
 from . import ENV_IDS  # noqa: F401 - registers the ids
 
 
-def single_env_steps_per_second(env_id: str = "CPRD-v0", steps: int = 20_000, with_resets: bool = True) -> float:
-    env = gym.make(env_id)
+def single_env_steps_per_second(
+    env_id: str = "CPRD-v0", steps: int = 20_000, with_resets: bool = True, repeats: int = 1
+) -> float:
+    """Steps/s of ``gymnasium.make(env_id, agent_period=0.01)`` (100 substeps a step, default wrappers),
+    best of ``repeats`` timings of ``steps`` steps each."""
+    return max(_single_env_rate(env_id, steps, with_resets) for _ in range(repeats))
+
+
+def _single_env_rate(env_id: str, steps: int, with_resets: bool) -> float:
+    env = gym.make(env_id, agent_period=0.01)
     env.reset(seed=0)
     action = np.zeros(3, dtype=np.float32)
     for _ in range(50):
@@ -33,32 +41,44 @@ def single_env_steps_per_second(env_id: str = "CPRD-v0", steps: int = 20_000, wi
     return steps / (time.perf_counter() - t0)
 
 
-def vector_env_steps_per_second(env_id: str = "CPRD-v0", num_envs: int = 64, steps: int = 300) -> float:
-    venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point")
+def vector_env_steps_per_second(
+    env_id: str = "CPRD-v0", num_envs: int = 64, steps: int = 300, repeats: int = 1
+) -> float:
+    """Env-steps/s of the native vector env (``gymnasium.make_vec``, agent_period=0.01), best of ``repeats``."""
+    venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", agent_period=0.01)
     venv.reset(seed=0)
     actions = np.zeros((num_envs, 3), dtype=np.float32)
     for _ in range(5):
         venv.step(actions)
-    t0 = time.perf_counter()
-    for _ in range(steps):
-        venv.step(actions)
-    return steps * num_envs / (time.perf_counter() - t0)
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            venv.step(actions)
+        best = max(best, steps * num_envs / (time.perf_counter() - t0))
+    return best
 
 
-def print_env_bench(c_ns: float | None, substeps: int = 100) -> None:
+def print_env_bench(c_ns: float | None, substeps: int = 100, repeats: int = 3) -> dict[str, float]:
+    """Print the env rates next to the C limit (1e9 / (substeps x C ns per substep) steps/s); returns
+    each rate as a fraction of that limit (empty without the C loop)."""
     c_rate = 1e9 / (c_ns * substeps) if c_ns else None
     rows = [
-        ("gymnasium.make('CPRD-v0'), steady state", single_env_steps_per_second(with_resets=False)),
-        ("gymnasium.make('CPRD-v0'), with resets", single_env_steps_per_second(with_resets=True)),
-        ("native vector env, N = 64, per env-step", vector_env_steps_per_second()),
-    ]
+        ("gymnasium.make('CPRD-v0', agent_period=0.01), steady state", single_env_steps_per_second(
+            with_resets=False, repeats=repeats)),
+        ("same, with resets", single_env_steps_per_second(with_resets=True)),
+        ("native vector env, N = 64, per env-step", vector_env_steps_per_second(repeats=repeats)),
+    ]  # fmt: skip
     print()
     if c_rate:
         print(f"C limit at {substeps} substeps per step: {c_rate:,.0f} steps/s")
-    print(f"{'env':45s} {'steps/s':>12s} {'C / this':>9s}")
+    print(f"{'env':62s} {'steps/s':>10s} {'x C limit':>10s}")
     for name, rate in rows:
-        ratio = f"{c_rate / rate:9.2f}" if c_rate else "      n/a"
-        print(f"{name:45s} {rate:12,.0f} {ratio}")
+        ratio = f"{rate / c_rate:10.2f}" if c_rate else "       n/a"
+        print(f"{name:62s} {rate:10,.0f} {ratio}")
+    if not c_rate:
+        return {}
+    return {"single env": rows[0][1] / c_rate, "vector env": rows[2][1] / c_rate}
 
 
 if __name__ == "__main__":
