@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium import spaces
 
 from .core import task_from_env_kwargs
-from .kernel import A_T, OBS_CLIP
+from .kernel import AUX, OBS_CLIP, S_STEP, STATE
 from .scenarios import Scenario
 
 
@@ -195,7 +195,7 @@ class CPRDEnv(gym.Env):
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
         self.task.reset_one(0, self.np_random, options)
-        self._trail = [self.task.states[0, 0:3].copy()]
+        self._trail = [self.task.states[0, STATE["p"]].copy()]
         info = self.task.info_one(0)
         info["randomised"] = self.task.episodes[0].randomised
         self._has_reset = True
@@ -228,11 +228,11 @@ class CPRDEnv(gym.Env):
             self._renderer = Renderer(self.scenario.nominal, ep.plant.anchors, path, self.render_mode == "human")
             self._renderer_episode = ep
         frame = self._renderer.draw(
-            p=self.task.states[0, 0:3],
-            p_ref=self.task.aux[0, 0:3],
-            tensions=self.task.aux[0, A_T : A_T + 4],
+            p=self.task.states[0, STATE["p"]],
+            p_ref=self.task.aux[0, AUX["p_ref"]],
+            tensions=self.task.aux[0, AUX["tensions"]],
             trail=np.asarray(self._trail),
-            t=float(self.task.states[0, 9] * self.scenario.params.dt),
+            t=float(self.task.states[0, S_STEP] * self.scenario.params.dt),
         )
         return frame if self.render_mode == "rgb_array" else None
 
