@@ -97,20 +97,44 @@ def episode_interval(episodes: list[dict], name: str, scenario: str) -> tuple[fl
 
 def seed_statistics(scores: list[float]) -> dict[str, float]:
     """Median and interquartile mean over training seeds with 95 % stratified-bootstrap intervals."""
+    matrix = np.asarray(scores, dtype=np.float64).reshape(-1, 1)  # (seeds, one task)
+    return interval_statistics(matrix, np.median)  # rliable's aggregate_median is over tasks; here: over seeds
+
+
+def task_statistics(scores: list[list[float]]) -> dict[str, float]:
+    """Over several tasks (scenarios), ``scores`` as seeds x tasks: rliable's median of the per-task means
+    and the IQM of all scores, with 95 % stratified-bootstrap intervals (seeds resampled per task)."""
+    from rliable import metrics
+
+    return interval_statistics(np.asarray(scores, dtype=np.float64), metrics.aggregate_median)
+
+
+def interval_statistics(matrix: np.ndarray, median) -> dict[str, float]:
+    """``median(matrix)`` and the IQM of ``matrix`` (runs x tasks), with rliable's 95 % stratified-bootstrap
+    intervals (``BOOTSTRAP_REPS`` resamples, seeded: the same scores give the same intervals)."""
+    import warnings
+
     from rliable import library as rly
     from rliable import metrics
 
-    matrix = np.asarray(scores, dtype=np.float64).reshape(-1, 1)  # (seeds, one task)
+    def aggregate(x):
+        return np.array([median(x), metrics.aggregate_iqm(x)])
 
-    def aggregate(x):  # rliable's aggregate_median is a median over tasks; here: over the seeds of one task
-        return np.array([np.median(x), metrics.aggregate_iqm(x)])
-
-    point, interval = rly.get_interval_estimates(
-        {"agent": matrix}, aggregate, reps=BOOTSTRAP_REPS, random_state=np.random.RandomState(0)
-    )
-    (median, iqm), ci = point["agent"], interval["agent"]
+    # rliable's StratifiedBootstrap draws its indices from the global NumPy generator (not from random_state):
+    # seed it for the call and give the caller its state back.
+    state = np.random.get_state()
+    np.random.seed(0)
+    try:
+        with warnings.catch_warnings():  # arch's notice about its future default generator
+            warnings.simplefilter("ignore", FutureWarning)
+            point, interval = rly.get_interval_estimates(
+                {"agent": matrix}, aggregate, reps=BOOTSTRAP_REPS, random_state=np.random.RandomState(0)
+            )
+    finally:
+        np.random.set_state(state)
+    (mid, iqm), ci = point["agent"], interval["agent"]
     return {
-        "median": float(median),
+        "median": float(mid),
         "median_lo": float(ci[0, 0]),
         "median_hi": float(ci[1, 0]),
         "iqm": float(iqm),

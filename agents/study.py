@@ -11,8 +11,10 @@ same ``--storage``). Nothing else is shared between workers, and there is no tab
   next worker that looks (``fail_stale_trials``) marks its trial failed after the grace period;
   ``RetryHeartbeatStaleTrialCallback`` then enqueues the same cell again, done from scratch in a new
   run folder;
-- a worker returns when every cell has a complete trial (it waits while the last cells run
-  elsewhere, so that it can take over any of them that goes stale);
+- a cell whose training or evaluation raises fails its trial and is queued again; after
+  ``1 + MAX_RETRY`` failed trials (stale or crashed) it is given up, and the report lists it as failed;
+- a worker returns when every cell has a complete trial or is given up (it waits while the last cells
+  run elsewhere, so that it can take over any of them that goes stale);
 - a cell that a race gave to two trials is trained once: the later claim yields (pruned, no
   training); should two complete anyway, the report keeps the first and counts the other.
 
@@ -51,7 +53,7 @@ FIGURES = (
     "failures",
     "episodes",
 )
-MAX_RETRY = 3  # a cell whose worker dies this often is left failed (the report lists it missing)
+MAX_RETRY = 3  # a cell whose trials failed (stale or crashed) 1 + MAX_RETRY times is not queued again: listed failed
 
 
 def import_train():
@@ -66,6 +68,10 @@ def import_train():
 
 class StudyError(ValueError):
     """Bad input or an unusable storage: reported as one line, exit 2, before any training."""
+
+
+class CellFailed(RuntimeError):
+    """A cell's training or evaluation raised: its trial fails, the worker goes on."""
 
 
 # ---------------------------------------------------------------------------------------------------------------------
@@ -200,9 +206,8 @@ def scaled_overrides(algo: str, env_id: str, timesteps: int | None) -> list[str]
     return out
 
 
-def train_cell(cell: tuple[str, str, int], grid: dict[str, Any], log_dir: Path, threads: int) -> Path:
-    """Train one cell with ``train.main``; returns the run folder it made under ``log_dir``."""
-    train = import_train()
+def train_argv(cell: tuple[str, str, int], grid: dict[str, Any], log_dir: Path, threads: int) -> list[str]:
+    """The ``train.py`` command line of one cell."""
     algo, env_id, seed = cell
     argv = ["--algo", algo, "--env", env_id, "--seed", str(seed), "--log-dir", str(log_dir)]
     argv += ["--threads", str(threads), "--no-benchmark", "--no-progress"]
@@ -210,7 +215,30 @@ def train_cell(cell: tuple[str, str, int], grid: dict[str, Any], log_dir: Path, 
         argv += ["--timesteps", str(grid["timesteps"])]
     for item in [*scaled_overrides(algo, env_id, grid["timesteps"]), *grid["sets"]]:
         argv += ["--set", item]
+    return argv
+
+
+def check_cells(grid: dict[str, Any], runs_dir: Path, threads: int) -> None:
+    """Every cell's ``train.py`` arguments and config pass train.py's own checks (:class:`StudyError`
+    otherwise), so that a bad ``--set`` is refused before the study is created."""
+    train = import_train()
+    for algo in grid["algos"]:
+        for env_id in grid["envs"]:
+            try:
+                args = train.parse_args(train_argv((algo, env_id, max(grid["seeds"])), grid, runs_dir, threads))
+                train.check_args(args)
+                train.resolve_config(args, env_id)
+            except ValueError as exc:
+                raise StudyError(f"{algo} on {env_id}: {exc}") from None
+
+
+def train_cell(cell: tuple[str, str, int], grid: dict[str, Any], log_dir: Path, threads: int) -> Path:
+    """Train one cell with ``train.main``; returns the run folder it made under ``log_dir``."""
+    train = import_train()
+    argv = train_argv(cell, grid, log_dir, threads)
     rc = train.main(argv)
+    if rc in (130, 143):  # SIGINT / SIGTERM during training: this worker stops (the cell is queued again)
+        raise KeyboardInterrupt(f"train.py stopped by a signal (exit {rc})")
     if rc != 0:
         raise RuntimeError(f"train.main({' '.join(argv)}) returned {rc}")
     runs = [d for d in log_dir.iterdir() if (d / "config.yaml").is_file()]
@@ -256,15 +284,35 @@ def evaluate_run(run_dir: Path, episodes: int, scenarios: tuple[str, ...]) -> tu
 # Worker
 
 
+def failures_per_cell(study) -> dict[tuple[str, str, int], int]:
+    """The number of failed (stale or crashed) trials of every cell that has any."""
+    from optuna.trial import TrialState
+
+    counts: dict[tuple[str, str, int], int] = {}
+    for t in study.get_trials(deepcopy=False, states=(TrialState.FAIL,)):
+        cell = cell_of(t)
+        if cell is not None:
+            counts[cell] = counts.get(cell, 0) + 1
+    return counts
+
+
+def given_up_cells(study, grid: dict[str, Any]) -> set[tuple[str, str, int]]:
+    """The cells without a complete trial whose trials failed ``1 + MAX_RETRY`` times: not queued again."""
+    failed = failures_per_cell(study)
+    done, _ = cell_states(study, grid)
+    return {c for c in cells_of(grid) if failed.get(c, 0) > MAX_RETRY and c not in done}
+
+
 def queue_missing_cells(study, grid: dict[str, Any]) -> None:
     """Enqueue every cell that has no waiting, running or complete trial (a first worker, or a cell
-    whose trial failed)."""
+    whose trial failed) and is not given up."""
     from optuna.trial import TrialState
 
     live = (TrialState.WAITING, TrialState.RUNNING, TrialState.COMPLETE)
     held = {cell_of(t) for t in study.get_trials(deepcopy=False, states=live)}
+    given_up = given_up_cells(study, grid)
     for algo, env_id, seed in cells_of(grid):
-        if (algo, env_id, seed) not in held:
+        if (algo, env_id, seed) not in held | given_up:
             study.enqueue_trial({"algo": algo, "env": env_id, "seed": seed})
 
 
@@ -278,6 +326,8 @@ def make_objective(study, grid: dict[str, Any], runs_dir: Path, threads: int):
         cell = cell_of(frozen)
         if cell is None:  # another worker popped the waiting trial first: the sampler made this one
             raise optuna.TrialPruned("no queued cell left to claim")
+        if failures_per_cell(study).get(cell, 0) > MAX_RETRY:  # e.g. a heartbeat retry of a given-up cell
+            raise optuna.TrialPruned(f"cell {cell} failed {1 + MAX_RETRY} times: given up")
         for other in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE, TrialState.RUNNING)):
             if other.number == trial.number or cell_of(other) != cell:
                 continue
@@ -293,8 +343,14 @@ def make_objective(study, grid: dict[str, Any], runs_dir: Path, threads: int):
         trial.set_user_attr("log_dir", str(log_dir.resolve()))
         print(f"[study {study.study_name}] trial {trial.number}: training {algo} on {env_id}, seed {seed}", flush=True)
         t0 = time.time()
-        run_dir = train_cell((algo, env_id, seed), grid, log_dir, threads)
-        model, figures = evaluate_run(run_dir, grid["episodes"], tuple(grid["scenarios"]))
+        try:
+            run_dir = train_cell((algo, env_id, seed), grid, log_dir, threads)
+            model, figures = evaluate_run(run_dir, grid["episodes"], tuple(grid["scenarios"]))
+        except Exception as exc:  # noqa: BLE001 - the cell fails, the worker goes on to the next one
+            error = f"{type(exc).__name__}: {exc}"
+            print(f"warning: trial {trial.number} ({algo} on {env_id}, seed {seed}) failed: {error}", file=sys.stderr)
+            trial.set_user_attr("error", error[:1000])
+            raise CellFailed(error) from exc
         trial.set_user_attr("run_dir", str(run_dir.resolve()))
         trial.set_user_attr("host", host)
         trial.set_user_attr("model", model)
@@ -339,7 +395,7 @@ def run_worker(study, grid: dict[str, Any], runs_dir: Path, threads: int, poll: 
     waiting_note = False
     while True:
         done, waiting = cell_states(study, grid)
-        if cells <= done:
+        if cells <= done | given_up_cells(study, grid):
             return objective.cells_done
         if not waiting:
             optuna.storages.fail_stale_trials(study)  # a dead worker's cell is queued again by the retry callback
@@ -348,7 +404,7 @@ def run_worker(study, grid: dict[str, Any], runs_dir: Path, threads: int, poll: 
         if waiting:
             waiting_note = False
             try:  # optimize: stale-trial check, atomic claim of a waiting trial, heartbeat thread, tell
-                study.optimize(objective, n_trials=1, catch=())
+                study.optimize(objective, n_trials=1, catch=(CellFailed,))
             except (optuna.exceptions.UpdateFinishedTrialError, ValueError):
                 if not declared_stale(study, objective.current):
                     raise
@@ -385,8 +441,10 @@ def collect(study, grid: dict[str, Any]) -> dict[str, Any]:
     all_trials = study.get_trials(deepcopy=False)
     stale = [t.number for t in all_trials if t.state == TrialState.FAIL]
     yielded = [t.number for t in all_trials if t.state == TrialState.PRUNED]
-    missing = [c for c in cells_of(grid) if c not in kept]
-    return {"kept": kept, "duplicates": duplicates, "failed": stale, "yielded": yielded, "missing": missing}
+    given_up = given_up_cells(study, grid)
+    missing = [c for c in cells_of(grid) if c not in kept and c not in given_up]
+    return {"kept": kept, "duplicates": duplicates, "failed": stale, "yielded": yielded, "missing": missing,
+            "given_up": sorted(given_up)}  # fmt: skip
 
 
 def per_seed_rows(kept: dict[tuple, Any]) -> list[dict[str, Any]]:
@@ -408,39 +466,21 @@ def per_seed_rows(kept: dict[tuple, Any]) -> list[dict[str, Any]]:
     return rows
 
 
-def interval_estimates(scores, per_task: bool) -> tuple[float, float, tuple[float, float], tuple[float, float]]:
-    """Median and IQM of ``scores`` (runs x tasks) with 95 % stratified bootstrap intervals (rliable).
-
-    ``per_task``: one task, the median over runs; otherwise rliable's median of per-task means.
-    """
-    import numpy as np
-    from rliable import library as rly
-    from rliable import metrics
-
-    median = (lambda x: np.median(x)) if per_task else metrics.aggregate_median
-
-    def aggregate(x):
-        return np.array([median(x), metrics.aggregate_iqm(x)])
-
-    with warnings.catch_warnings():  # arch's notice about its future default generator
-        warnings.simplefilter("ignore", FutureWarning)
-        point, ci = rly.get_interval_estimates(
-            {"x": np.asarray(scores, dtype=np.float64)}, aggregate, reps=2000, random_state=np.random.RandomState(0)
-        )
-    (m, q), band = point["x"], ci["x"]
-    return float(m), float(q), (float(band[0, 0]), float(band[1, 0])), (float(band[0, 1]), float(band[1, 1]))
-
-
 def fmt_estimate(values: list[float], per_task: bool = True, scores=None) -> tuple[str, str]:
+    """Median and IQM with their 95 % intervals, as the benchmark computes them (:mod:`agents.report`):
+    over the seeds of one scenario (``values``), or over seeds x scenarios (``scores``, ``per_task=False``)."""
     import numpy as np
+
+    from agents.report import seed_statistics, task_statistics
 
     x = np.asarray(values if scores is None else scores, dtype=np.float64)
     if x.size == 0 or not np.all(np.isfinite(x)):
         return "n/a", "n/a"
-    if x.ndim == 1:
-        x = x[:, None]
-    m, q, (ml, mh), (ql, qh) = interval_estimates(x, per_task)
-    return f"{m:.3f} [{ml:.3f}, {mh:.3f}]", f"{q:.3f} [{ql:.3f}, {qh:.3f}]"
+    st = seed_statistics(x.ravel().tolist()) if per_task else task_statistics(x.reshape(len(x), -1).tolist())
+    return (
+        f"{st['median']:.3f} [{st['median_lo']:.3f}, {st['median_hi']:.3f}]",
+        f"{st['iqm']:.3f} [{st['iqm_lo']:.3f}, {st['iqm_hi']:.3f}]",
+    )
 
 
 def summary_table(rows: list[dict[str, Any]]) -> str:
@@ -537,6 +577,7 @@ def learning_curves(kept: dict[tuple, Any], path: Path) -> str:
 
 def write_report(study, grid: dict[str, Any], storage_label: str, out: Path) -> dict[str, Any]:
     from agents.benchmark import atomic_write
+    from agents.report import BOOTSTRAP_REPS
 
     info = collect(study, grid)
     rows = per_seed_rows(info["kept"])
@@ -556,16 +597,21 @@ def write_report(study, grid: dict[str, Any], storage_label: str, out: Path) -> 
         "",
         f"Cells: {len(info['kept'])}/{n_cells} complete, one record each; duplicates discarded: "
         f"{len(info['duplicates'])}{' (trials ' + str(info['duplicates']) + ')' if info['duplicates'] else ''}; "
-        f"failed trials (stale or crashed; their cells queued again): {len(info['failed'])}; "
+        f"failed trials (stale or crashed; their cells queued again, at most {MAX_RETRY} times): "
+        f"{len(info['failed'])}; "
         f"claims that yielded to an earlier one: {len(info['yielded'])}.",
     ]
+    if info["given_up"]:
+        cells = ", ".join("/".join(map(str, c)) for c in info["given_up"])
+        lines.append(f"Failed cells (given up after {1 + MAX_RETRY} failed trials each, no record): {cells}.")
     if info["missing"]:
         lines.append(f"Missing cells: {', '.join('/'.join(map(str, c)) for c in info['missing'])}.")
     lines += [
         "",
         "Per algo, training env and evaluation scenario: median and interquartile mean (IQM) over seeds with "
-        "95 % stratified bootstrap intervals (rliable, 2000 resamples); 'all' aggregates RMSE / PD over the "
-        "scenarios (median of per-scenario means, IQM over all). Saturation and slack: means over seeds.",
+        f"95 % stratified bootstrap intervals (rliable, {BOOTSTRAP_REPS} resamples, as in the benchmark); 'all' "
+        "aggregates RMSE / PD over the scenarios (median of per-scenario means, IQM over all). Saturation and "
+        "slack: means over seeds.",
         "",
     ]
     if rows:
@@ -607,10 +653,12 @@ def validate(args: argparse.Namespace) -> dict[str, Any]:
         raise StudyError(f"--episodes {args.episodes}: must be >= 1")
     if args.heartbeat < 1:
         raise StudyError(f"--heartbeat {args.heartbeat}: must be >= 1 (seconds)")
+    if args.threads < 1:
+        raise StudyError(f"--threads {args.threads}: must be >= 1")
     for item in args.set:
         if "=" not in item:
             raise StudyError(f"--set {item!r}: expected KEY=VALUE")
-    return {
+    grid = {
         "algos": list(dict.fromkeys(args.algo)),
         "envs": list(dict.fromkeys(args.env)),
         "seeds": parse_seeds(args.seeds),
@@ -619,6 +667,8 @@ def validate(args: argparse.Namespace) -> dict[str, Any]:
         "scenarios": list(args.scenario or SCENARIO_IDS),
         "sets": list(args.set),
     }
+    check_cells(grid, args.runs_dir, args.threads)
+    return grid
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -664,6 +714,11 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.time()
         did = run_worker(study, grid, args.runs_dir, args.threads, poll=min(5.0, float(args.heartbeat)))
         print(f"[study {args.study}] no cell left: this worker did {did} cell(s) in {time.time() - t0:.0f} s")
+        given_up = given_up_cells(study, grid)
+        if given_up:
+            cells = ", ".join("/".join(map(str, c)) for c in sorted(given_up))
+            print(f"error: cell(s) failed {1 + MAX_RETRY} times and were given up: {cells}", file=sys.stderr)
+            return 1
         return 0
     info = write_report(study, grid, masked(args.storage), args.out)
     print(

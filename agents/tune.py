@@ -13,6 +13,8 @@ an early evaluation of a zero-initialised residual equals PD and would hide a co
 diverges). The tuning episodes use seeds ``2_000_000 + i``: disjoint from the benchmark's
 (``3_000_000 + i``), from training (``seed + i``) and from ``train.py``'s evaluation callback
 (``500_000 + seed``), so a tuned configuration is never selected on the episodes it is reported on.
+On a training mixture (``CPRD-Mix-v0``) the agent trains on every member (``n_envs`` >= the number of
+members) and each tuning episode runs on the member that its seed draws.
 
 The storage works as in :mod:`agents.study` (SQLite by default, PostgreSQL for several machines; every
 worker is the same command; a worker killed in a trial leaves it failed by Optuna's heartbeat).
@@ -182,12 +184,12 @@ def train_trial(trial, config: dict[str, Any], algo: str, env_id: str, seed: int
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from agents.algos import make_model
-    from cprd_gym.sb3 import CPRDSB3VecEnv
+    from cprd_gym.vector import make_sb3_vec_env
 
     train = import_train()
     set_random_seed(seed)
     env_kwargs = dict(config.get("env_kwargs") or {})
-    env = VecMonitor(CPRDSB3VecEnv(env_id, int(config["n_envs"]), seed=seed, **env_kwargs))
+    env = VecMonitor(make_sb3_vec_env(env_id, int(config["n_envs"]), seed=seed, **env_kwargs))
     if config.get("normalize"):
         env = VecNormalize(env, norm_reward=False, clip_obs=10.0)
     hyper = {k: v for k, v in config.items() if k not in train.RUN_KEYS}
@@ -235,15 +237,19 @@ def validate(args: argparse.Namespace) -> dict[str, Any]:
     valid_envs = sorted(k for k in gym.registry if k.startswith("CPRD"))
     if args.env not in valid_envs:
         raise StudyError(f"--env {args.env!r}: valid: {valid_envs}")
-    for name in ("trials", "episodes", "evaluations", "heartbeat"):
+    for name in ("trials", "episodes", "evaluations", "heartbeat", "threads"):
         if getattr(args, name) < 1:
             raise StudyError(f"--{name} {getattr(args, name)}: must be >= 1")
     if args.timesteps is not None and args.timesteps < 1:
         raise StudyError(f"--timesteps {args.timesteps}: must be >= 1")
     if not args.out.parent.is_dir():
         raise StudyError(f"--out {args.out}: folder {args.out.parent} does not exist")
+    train = import_train()
+    as_train = argparse.Namespace(algo=args.algo, config=args.config, set=args.set, timesteps=args.timesteps)
+    as_train.n_envs = None
     try:
-        return import_train().load_config(args.algo, args.env, args.config, args.set)
+        train.resolve_config(as_train, args.env)  # train.py's checks, e.g. a mixture's n_envs >= its members
+        return train.load_config(args.algo, args.env, args.config, args.set)
     except ValueError as exc:
         raise StudyError(str(exc)) from None
 

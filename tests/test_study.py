@@ -155,6 +155,8 @@ def test_sqlite_grid_one_record_per_cell_and_report(sqlite_study):
         (["--seeds", "0-3"], "exists with another grid"),
         (["--storage", "postgresql://nobody@127.0.0.1:1/none"], "--storage"),
         (["--algo", "nope"], "--algo 'nope'"),
+        (["--set", "gamma=5"], "sac on CPRD-Paper1-v0: config key gamma=5"),
+        (["--threads", "0"], "--threads 0: must be >= 1"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_before_training(sqlite_study, tmp_path, capsys, change, message):
@@ -164,6 +166,83 @@ def test_bad_input_is_one_line_exit_2_before_training(sqlite_study, tmp_path, ca
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: ") and message in err[0]
     assert not (tmp_path / "runs").exists()
+
+
+def test_a_config_train_would_refuse_is_refused_before_the_study_exists(tmp_path, capsys):
+    db = tmp_path / "s.db"
+    base = ["run", "--study", "new", "--algo", "sac", "--seeds", "0", "--storage", f"sqlite:///{db}",
+            "--timesteps", "10"]  # fmt: skip
+    for change, message in [
+        (["--env", "CPRD-Paper1-v0", "--set", "gamma=5"], "config key gamma=5"),
+        (["--env", "CPRD-Mix-v0", "--set", "n_envs=2"], "--n-envs must be >= 3 for CPRD-Mix-v0"),
+        (["--env", "CPRD-Paper1-v0", "--set", "no_such_key=1"], "unknown config key 'no_such_key'"),
+    ]:
+        assert study.main([*base, *change]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("error: ") and message in err[0]
+        assert not db.exists()  # the storage was never opened: a corrected run starts the study afresh
+
+
+def fake_cell_hooks(monkeypatch, trained: list, fails=lambda cell: False):
+    """``train_cell`` and ``evaluate_run`` stand-ins (the worker loop is under test, not training)."""
+
+    def train_cell(cell, grid, log_dir, threads):
+        trained.append(cell)
+        if fails(cell):
+            raise RuntimeError(f"train.main(...) returned 2 for {cell}")
+        (log_dir / "run").mkdir()
+        return log_dir / "run"
+
+    def evaluate_run(run_dir, episodes, scenarios):
+        return "final_model.zip", {"CPRD-Paper1-v0": {k: 1.0 for k in study.FIGURES}}
+
+    monkeypatch.setattr(study, "train_cell", train_cell)
+    monkeypatch.setattr(study, "evaluate_run", evaluate_run)
+
+
+def test_a_cell_that_always_fails_is_given_up_after_max_retry(tmp_path, monkeypatch, capsys):
+    grid = {"algos": ["sac"], "envs": ["CPRD-Paper1-v0"], "seeds": [0, 1], "timesteps": 10, "episodes": 1,
+            "scenarios": ["CPRD-Paper1-v0"], "sets": []}  # fmt: skip
+    storage = study.open_storage(f"sqlite:///{tmp_path / 's.db'}", heartbeat=30)
+    st, grid = study.load_grid_study(storage, "g", grid)
+    bad, good = ("sac", "CPRD-Paper1-v0", 0), ("sac", "CPRD-Paper1-v0", 1)
+    trained: list = []
+    fake_cell_hooks(monkeypatch, trained, fails=lambda cell: cell == bad)
+    assert study.run_worker(st, grid, tmp_path / "runs", 1, poll=0.1) == 1  # survives the failures, returns
+    assert trained.count(bad) == 1 + study.MAX_RETRY and trained.count(good) == 1
+    info = study.collect(st, grid)
+    assert sorted(info["kept"]) == [good] and info["given_up"] == [bad] and info["missing"] == []
+    assert len(info["failed"]) == 1 + study.MAX_RETRY
+    assert all("returned 2" in t.user_attrs["error"] for t in st.get_trials() if t.state.name == "FAIL")
+    # Another worker does not queue it again; the report lists it as failed.
+    study.queue_missing_cells(st, grid)
+    assert not [t for t in st.get_trials() if t.state.name == "WAITING"]
+    assert study.run_worker(st, grid, tmp_path / "runs", 1, poll=0.1) == 0 and len(trained) == 2 + study.MAX_RETRY
+    study.write_report(st, grid, "test", tmp_path / "report")
+    md = (tmp_path / "report" / "study.md").read_text()
+    given_up = f"given up after {1 + study.MAX_RETRY} failed trials each, no record): sac/CPRD-Paper1-v0/0."
+    assert given_up in md
+
+
+def test_study_intervals_are_the_benchmarks():
+    import numpy as np
+
+    from agents import report
+
+    scores = [0.61, 0.93, 0.74, 1.12, 0.88]
+    state = np.random.get_state()
+    st = report.seed_statistics(scores)
+    assert study.fmt_estimate(scores) == (
+        f"{st['median']:.3f} [{st['median_lo']:.3f}, {st['median_hi']:.3f}]",
+        f"{st['iqm']:.3f} [{st['iqm_lo']:.3f}, {st['iqm_hi']:.3f}]",
+    )
+    assert report.seed_statistics(scores) == st  # seeded: the benchmark and a study print the same interval
+    matrix = [[0.6, 0.9], [0.7, 1.1], [0.8, 1.0]]  # seeds x scenarios
+    across = report.task_statistics(matrix)
+    assert across["median_lo"] <= across["median"] <= across["median_hi"] and across == report.task_statistics(matrix)
+    assert study.fmt_estimate([], per_task=False, scores=matrix)[1].startswith(f"{across['iqm']:.3f} [")
+    after = np.random.get_state()
+    assert after[1].tolist() == state[1].tolist() and after[2] == state[2]  # the global generator is left as it was
 
 
 def test_a_worker_declared_stale_while_alive_moves_on_and_its_cell_is_redone(tmp_path, monkeypatch):
@@ -289,6 +368,22 @@ def test_tune_writes_a_config_that_train_takes_unchanged(tmp_path, capsys):
     assert "exists with other settings (seed)" in capsys.readouterr().err
     assert study.main(["run", "--study", "t", "--algo", "sac", "--seeds", "0", "--storage", url]) == 2
     assert "is not a study grid" in capsys.readouterr().err
+
+
+def test_tune_on_the_training_mixture(tmp_path, capsys):
+    import optuna
+
+    from agents import tune
+
+    url = f"sqlite:///{tmp_path / 'tune.db'}"
+    args = ["--study", "m", "--algo", "sac", "--env", "CPRD-Mix-v0", "--trials", "1", "--timesteps", "60",
+            "--episodes", "1", "--evaluations", "1", "--storage", url, "--out", str(tmp_path / "best.yaml"),
+            "--set", "buffer_size=1000", "--set", "batch_size=16"]  # fmt: skip
+    assert tune.main([*args, "--set", "n_envs=2"]) == 2  # one system per member of the mixture at least
+    assert "--n-envs must be >= 3 for CPRD-Mix-v0" in capsys.readouterr().err
+    assert tune.main([*args, "--set", "n_envs=3"]) == 0
+    (trial,) = optuna.load_study(study_name="m", storage=url).trials
+    assert trial.state.name == "COMPLETE" and trial.user_attrs["config"]["n_envs"] == 3 and trial.value > 0
 
 
 def test_tune_callback_stops_a_pruned_trial():
