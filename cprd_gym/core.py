@@ -67,44 +67,23 @@ CONTEXT_NAMES = tuple(f[0] for f in CONTEXT_FIELDS)
 # command, saturation, phase), so that a policy must act on tracking errors and cannot key on the
 # task's layout. (A policy trained where motors never saturate leaves its saturation weights
 # untrained; measured: an SAC agent trained on CPRD-v0 answered Paper1's saturation with offsets.)
+_ERRORS = (
+    "pos_error",
+    "vel_error",
+    "motor_error",
+    "motor_rate_error",
+    "ref_velocity",
+    "preview_0.1s",
+    "preview_0.3s",
+)
 OBSERVATION_SETS = {
     "full": tuple(f[0] for f in OBS_FIELDS),
-    "errors": (
-        "pos_error",
-        "vel_error",
-        "motor_error",
-        "motor_rate_error",
-        "ref_velocity",
-        "preview_0.1s",
-        "preview_0.3s",
-        "residual",
-    ),
+    "errors": (*_ERRORS, "residual"),
     # "errors" plus the saturation of the last period: what a policy trained where motors saturate
     # (a mixture with CPRD-Saturating-v0) needs to see when integral action hurts.
-    "errors_sat": (
-        "pos_error",
-        "vel_error",
-        "motor_error",
-        "motor_rate_error",
-        "ref_velocity",
-        "preview_0.1s",
-        "preview_0.3s",
-        "saturation",
-        "residual",
-    ),
-    # "errors_sat" plus the context fields (bias vs noise, lag and sway)
-    "errors_context": (
-        "pos_error",
-        "vel_error",
-        "motor_error",
-        "motor_rate_error",
-        "ref_velocity",
-        "preview_0.1s",
-        "preview_0.3s",
-        "saturation",
-        "residual",
-        *CONTEXT_NAMES,
-    ),
+    "errors_sat": (*_ERRORS, "saturation", "residual"),
+    # "errors_sat" plus the context fields (bias vs noise, lag and sway), which the task layer appends last
+    "errors_context": (*_ERRORS, "saturation", "residual", *CONTEXT_NAMES),
 }
 
 
