@@ -100,3 +100,18 @@ def test_registered_task_ids_carry_the_default_training_formulation():
         assert spec.max_episode_steps * DEFAULT_FORMULATION["agent_period"] == pytest.approx(
             env.unwrapped.envs[0].scenario.duration if env_id == "CPRD-Mix-v0" else env.unwrapped.scenario.duration
         )
+
+
+def test_a_run_on_a_registered_task_id_records_its_formulation(tmp_path):
+    from agents.persist import read_task
+    from cprd_gym.tasks import DEFAULT_FORMULATION
+
+    config = tmp_path / "bare.yaml"
+    config.write_text("default:\n  n_envs: 3\n  learning_starts: 10\n  batch_size: 16\n  eval_freq: 1000\n")
+    args = ["--algo", "sac", "--env", "CPRD-Mix-v0", "--config", str(config), "--timesteps", "30", "--threads", "1",
+            "--log-dir", str(tmp_path / "runs"), "--no-progress", "--no-benchmark"]  # fmt: skip
+    assert train.main(args) == 0
+    (run_dir,) = (tmp_path / "runs").iterdir()
+    task = read_task(run_dir / "final_model.zip")
+    for key in ("action_mode", "observe", "agent_period", "feedforward"):
+        assert task[key] == DEFAULT_FORMULATION[key]  # the mixture id's registered formulation, not the env defaults
