@@ -132,6 +132,9 @@ class CPRDEnv(gym.Env):
 
     ## Version History
     * v0: initial release (rigid ropes, the paper's model; ``CPRD-Elastic-v0`` with elastic ropes).
+      Additions that leave every existing id's default episodes bit-identical (``tests/test_golden.py``):
+      ``integral_map``, the ``errors_sat`` / ``errors_context`` observation sets, the training mixture
+      ``CPRD-Mix-v0`` and the ``-Gain`` task ids (``cprd_gym.tasks``); the failure penalty is charged once.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
