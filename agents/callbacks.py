@@ -29,7 +29,7 @@ import numpy as np
 from stable_baselines3.common.callbacks import EvalCallback
 from stable_baselines3.common.evaluation import evaluate_policy
 
-from .benchmark import atomic_write
+from .persist import atomic_write
 
 CSV_COLUMNS = ("timesteps", "mean_return", "rmse_mm", "rmse_vs_pd")
 CLASSICAL_LEVELS = ("PD+FF", "PD+I", "PD+FF+I")  # beside PD

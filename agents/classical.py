@@ -178,7 +178,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--gains must be comma-separated numbers > 0, got {args.gains!r}")
     if args.out.exists() and not args.out.is_file():
         parser.error(f"--out {args.out}: exists and is not a file")
-    from .benchmark import atomic_write
+    from .persist import atomic_write
 
     table = sweep(args.episodes, gains)
     result = {

@@ -23,7 +23,8 @@ from typing import Any
 
 import numpy as np
 
-from .benchmark import Controller, atomic_write
+from .benchmark import Controller
+from .persist import atomic_write
 
 ACTION_MEANING = {
     "integral": "per axis, gain k [1/s] of an integral loop on the measured Cartesian error: d(dp)/dt = -k e, "

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .benchmark import atomic_write
+from .persist import atomic_write
 
 TRACKING_CSV = Path("eval") / "tracking.csv"
 LEVELS_JSON = Path("eval") / "levels.json"

@@ -528,7 +528,7 @@ def spread_plot(rows: list[dict[str, Any]], path: Path) -> None:
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from agents.benchmark import atomic_write
+    from agents.persist import atomic_write
 
     scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
     groups = sorted({(r["algo"], r["train_env"]) for r in rows})
@@ -576,7 +576,7 @@ def learning_curves(kept: dict[tuple, Any], path: Path) -> str:
 
 
 def write_report(study, grid: dict[str, Any], storage_label: str, out: Path) -> dict[str, Any]:
-    from agents.benchmark import atomic_write
+    from agents.persist import atomic_write
     from agents.report import BOOTSTRAP_REPS
 
     info = collect(study, grid)

@@ -279,7 +279,7 @@ def load_tune_study(storage, args: argparse.Namespace, base: dict[str, Any]):
 def write_best(study, path: Path, storage_label: str) -> Any:
     import yaml
 
-    from agents.benchmark import atomic_write
+    from agents.persist import atomic_write
 
     best = study.best_trial
     header = (
