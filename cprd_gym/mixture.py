@@ -20,7 +20,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+from .sb3 import CPRDSB3VecEnv, OneProcessVecEnv
 
 MIXTURES: dict[str, tuple[str, ...]] = {
     "CPRD-Mix-v0": ("CPRD-v0", "CPRD-Saturating-v0", "CPRD-Elastic-v0"),
@@ -82,7 +83,7 @@ class CPRDMixtureEnv(gym.Env):
             env.close()
 
 
-class MixtureSB3VecEnv(VecEnv):
+class MixtureSB3VecEnv(OneProcessVecEnv):
     """SB3 ``VecEnv`` over one :class:`~cprd_gym.sb3.CPRDSB3VecEnv` per member (contiguous blocks of
     sub-envs; global sub-env i is seeded with seed + i, as in a single-scenario env).
 
@@ -95,8 +96,6 @@ class MixtureSB3VecEnv(VecEnv):
     def __init__(
         self, env_id: str, n_envs: int, seed: int | None = None, fixed_episodes: bool = False, **kwargs: Any
     ) -> None:
-        from .sb3 import CPRDSB3VecEnv
-
         members = members_of(env_id)
         registered = {k: v for k, v in gym.registry[env_id.split(":")[-1]].kwargs.items() if k != "members"}
         kwargs = {**registered, **kwargs}  # the mixture id's formulation, then the caller's arguments
@@ -146,20 +145,3 @@ class MixtureSB3VecEnv(VecEnv):
     def close(self) -> None:
         for part in self.parts:
             part.close()
-
-    def get_attr(self, attr_name: str, indices=None):
-        return [getattr(self, attr_name, None) for _ in self._indices(indices)]
-
-    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
-        setattr(self, attr_name, value)
-
-    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs):
-        raise AttributeError(f"MixtureSB3VecEnv has no per-env method {method_name!r}")
-
-    def env_is_wrapped(self, wrapper_class, indices=None):
-        return [False for _ in self._indices(indices)]
-
-    def _indices(self, indices):
-        if indices is None:
-            return range(self.num_envs)
-        return [indices] if isinstance(indices, int) else indices

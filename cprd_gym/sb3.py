@@ -16,7 +16,29 @@ from .kernel import OBS_CLIP
 CPRD_ENTRY_POINT = "cprd_gym.env:CPRDEnv"
 
 
-class CPRDSB3VecEnv(VecEnv):
+class OneProcessVecEnv(VecEnv):
+    """What SB3's ``VecEnv`` asks of an env whose sub-envs live in one process and share one object:
+    attributes are the object's, no sub-env has methods of its own or wrappers."""
+
+    def get_attr(self, attr_name: str, indices=None):
+        return [getattr(self, attr_name, None) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
+        setattr(self, attr_name, value)
+
+    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs):
+        raise AttributeError(f"{type(self).__name__} has no per-env method {method_name!r}")
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False for _ in self._get_indices(indices)]
+
+    def _get_indices(self, indices):
+        if indices is None:
+            return range(self.num_envs)
+        return [indices] if isinstance(indices, int) else indices
+
+
+class CPRDSB3VecEnv(OneProcessVecEnv):
     """N CPR-D episodes for SB3, stepped in one compiled call; SB3 semantics (reset in the same step,
     ``terminal_observation`` and ``TimeLimit.truncated`` in the infos). Wrap it in ``VecMonitor`` for
     episode statistics.
@@ -96,22 +118,3 @@ class CPRDSB3VecEnv(VecEnv):
 
     def close(self) -> None:
         pass
-
-    def get_attr(self, attr_name: str, indices=None):
-        return [getattr(self, attr_name, None) for _ in self._get_indices(indices)]
-
-    def set_attr(self, attr_name: str, value: Any, indices=None) -> None:
-        setattr(self, attr_name, value)
-
-    def env_method(self, method_name: str, *method_args, indices=None, **method_kwargs):
-        raise AttributeError(f"CPRDSB3VecEnv has no per-env method {method_name!r}")
-
-    def env_is_wrapped(self, wrapper_class, indices=None):
-        return [False for _ in self._get_indices(indices)]
-
-    def _get_indices(self, indices):
-        if indices is None:
-            return range(self.num_envs)
-        if isinstance(indices, int):
-            return [indices]
-        return indices
