@@ -49,29 +49,38 @@ def env_space(trial) -> dict[str, Any]:
     }
 
 
-def sac_space(trial) -> dict[str, Any]:
+def off_policy_space(trial) -> dict[str, Any]:
+    """The keys SAC and TD3 share (suggested first, in this order)."""
     return {
         "learning_rate": trial.suggest_float("learning_rate", 1e-4, 1e-3, log=True),
         "batch_size": trial.suggest_categorical("batch_size", [64, 128, 256]),
         "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99]),
         "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02]),
         "gradient_steps": trial.suggest_categorical("gradient_steps", [1, 2]),
-        "initial_log_std": trial.suggest_float("initial_log_std", -4.0, -1.0),
+    }
+
+
+def net_and_env_space(trial) -> dict[str, Any]:
+    """The network size and the env formulation (suggested last)."""
+    return {
         "policy_kwargs.net_arch": NET_ARCHS[trial.suggest_categorical("net_arch", sorted(NET_ARCHS))],
         **env_space(trial),
     }
 
 
+def sac_space(trial) -> dict[str, Any]:
+    return {
+        **off_policy_space(trial),
+        "initial_log_std": trial.suggest_float("initial_log_std", -4.0, -1.0),
+        **net_and_env_space(trial),
+    }
+
+
 def td3_space(trial) -> dict[str, Any]:
     return {
-        "learning_rate": trial.suggest_float("learning_rate", 1e-4, 1e-3, log=True),
-        "batch_size": trial.suggest_categorical("batch_size", [64, 128, 256]),
-        "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99]),
-        "tau": trial.suggest_categorical("tau", [0.005, 0.01, 0.02]),
-        "gradient_steps": trial.suggest_categorical("gradient_steps", [1, 2]),
+        **off_policy_space(trial),
         "action_noise": {"type": "normal", "sigma": trial.suggest_float("noise_sigma", 0.005, 0.1, log=True)},
-        "policy_kwargs.net_arch": NET_ARCHS[trial.suggest_categorical("net_arch", sorted(NET_ARCHS))],
-        **env_space(trial),
+        **net_and_env_space(trial),
     }
 
 
@@ -85,8 +94,7 @@ def ppo_space(trial) -> dict[str, Any]:
         "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
         "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
         "policy_kwargs.log_std_init": trial.suggest_float("log_std_init", -3.0, -0.5),
-        "policy_kwargs.net_arch": NET_ARCHS[trial.suggest_categorical("net_arch", sorted(NET_ARCHS))],
-        **env_space(trial),
+        **net_and_env_space(trial),
     }
 
 
