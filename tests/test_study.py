@@ -183,11 +183,13 @@ def test_a_config_train_would_refuse_is_refused_before_the_study_exists(tmp_path
         assert not db.exists()  # the storage was never opened: a corrected run starts the study afresh
 
 
-def fake_cell_hooks(monkeypatch, trained: list, fails=lambda cell: False):
-    """``train_cell`` and ``evaluate_run`` stand-ins (the worker loop is under test, not training)."""
+def fake_cell_hooks(monkeypatch, trained: list, fails=lambda cell: False, during=lambda: None):
+    """``train_cell`` and ``evaluate_run`` stand-ins (the worker loop is under test, not training);
+    ``during`` runs inside each training, after the cell is recorded in ``trained``."""
 
     def train_cell(cell, grid, log_dir, threads):
         trained.append(cell)
+        during()
         if fails(cell):
             raise RuntimeError(f"train.main(...) returned 2 for {cell}")
         (log_dir / "run").mkdir()
@@ -256,20 +258,13 @@ def test_a_worker_declared_stale_while_alive_moves_on_and_its_cell_is_redone(tmp
     st, grid = study.load_grid_study(storage, "g", grid)
     trained = []
 
-    def train_cell(cell, grid, log_dir, threads):  # stands in for train.main: the loop is under test
-        trained.append(cell)
+    def declared_stale_by_another_worker():
         if len(trained) == 1:  # what another worker's fail_stale_trials does to a trial without heartbeat
             (mine,) = st.get_trials(states=(TrialState.RUNNING,))
             storage.set_trial_state_values(mine._trial_id, TrialState.FAIL)
             storage.get_heartbeat_stale_trial_callback()(st, storage.get_trial(mine._trial_id))
-        (log_dir / "run").mkdir()
-        return log_dir / "run"
 
-    def evaluate_run(run_dir, episodes, scenarios):
-        return "final_model.zip", {"CPRD-Paper1-v0": {k: 1.0 for k in study.FIGURES}}
-
-    monkeypatch.setattr(study, "train_cell", train_cell)
-    monkeypatch.setattr(study, "evaluate_run", evaluate_run)
+    fake_cell_hooks(monkeypatch, trained, during=declared_stale_by_another_worker)
     assert study.run_worker(st, grid, tmp_path / "runs", 1, poll=0.1) == 2
     info = study.collect(st, grid)
     cells = [("sac", "CPRD-Paper1-v0", 0), ("sac", "CPRD-Paper1-v0", 1)]
