@@ -460,44 +460,6 @@ def _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b, acc, unom, mdn):
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
-def _reference_frame(t, traj, hint, seg, ref, state, ctrl, coupled, do_nominal, irq, Lq, Ldq, Uq, Jq, jdq, thr, thdr):
-    """Reference p^o(t) and the PD's motor reference theta^o, theta_dot^o; returns the segment hint."""
-    hint = _reference(t, traj, hint, seg, ref)
-    if coupled:
-        _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Lq, Ldq)
-    if do_nominal or not coupled:
-        _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Q_R, Lq, Uq, Jq, jdq)
-    if coupled:
-        thr[0] = (Lq[1] + Lq[2]) * irq[0]
-        thr[1] = (Lq[2] + Lq[3]) * irq[1]
-        thr[2] = (Lq[0] + Lq[1] + Lq[2] + Lq[3]) * irq[2]
-        thdr[0] = (Ldq[1] + Ldq[2]) * irq[0]
-        thdr[1] = (Ldq[2] + Ldq[3]) * irq[1]
-        thdr[2] = (Ldq[0] + Ldq[1] + Ldq[2] + Ldq[3]) * irq[2]
-    else:
-        for k in range(3):
-            thr[k] = state[S_THETA_REF + k]
-            thdr[k] = Jq[k, k] * ref[REF_VEL + k]
-    return hint
-
-
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
-def _measure(p0, p1, p2, v0, v1, v2, state, plant, ctrl, elastic, ir, Lp, Up, Jp, jdp, th, thd):
-    """Encoder angles (true angle + homing offset) and motor rates; the rigid model's plant geometry."""
-    if elastic:
-        for k in range(3):
-            th[k] = state[S_THETA + k] + ctrl[Q_OFFSET + k]
-            thd[k] = state[S_THETA_DOT + k]
-    else:
-        _geometry(p0, p1, p2, v0, v1, v2, plant, P_ANCHORS, P_R, Lp, Up, Jp, jdp)
-        th[0] = (Lp[1] + Lp[2]) * ir[0] + ctrl[Q_OFFSET]
-        th[1] = (Lp[2] + Lp[3]) * ir[1] + ctrl[Q_OFFSET + 1]
-        th[2] = (Lp[0] + Lp[1] + Lp[2] + Lp[3]) * ir[2] + ctrl[Q_OFFSET + 2]
-        for k in range(3):
-            thd[k] = Jp[k, 0] * v0 + Jp[k, 1] * v1 + Jp[k, 2] * v2
-
-
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
 def _pd_law(i, delay, dt, state, ctrl, ff, umax, thr, thdr, th, thd, unom, du, dth, dth_rate, upd, u, mot_sq):
     """Local PD (2.19) plus the residuals (delayed by ``delay`` substeps), saturated; returns the
     running sum of squared motor errors."""
@@ -520,26 +482,6 @@ def _pd_law(i, delay, dt, state, ctrl, ff, umax, thr, thdr, th, thd, unom, du, d
             uk = -umax
         u[k] = uk
     return mot_sq
-
-
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
-def _wind(t, spec, gust, has_sine, w1, w2, n_gust, wind):
-    """Disturbance force at t: constant + sines + gusts interpolated between their samples."""
-    wind[0], wind[1], wind[2] = spec[W_CONSTANT], spec[W_CONSTANT + 1], spec[W_CONSTANT + 2]
-    if has_sine:
-        sw = math.sin(w1 * t) + math.sin(w2 * t)
-        wind[0] += spec[W_SINE_AMPLITUDE] * sw
-        wind[1] += spec[W_SINE_AMPLITUDE + 1] * sw
-        wind[2] += spec[W_SINE_AMPLITUDE + 2] * sw
-    if n_gust > 0:
-        kf = t / spec[W_GUST_DT]
-        kg = int(kf)
-        if kg > n_gust - 2:
-            kg = n_gust - 2
-            kf = kg + 1.0
-        fr = kf - kg
-        for k in range(3):
-            wind[k] += gust[kg, k] * (1.0 - fr) + gust[kg + 1, k] * fr
 
 
 @njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
@@ -779,24 +721,6 @@ def _uncoupled_reference_angles(state, Jq, ref, thr, thdr):
     for k in range(3):
         thr[k] = state[S_THETA_REF + k]
         thdr[k] = Jq[k, k] * ref[REF_VEL + k]
-
-
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
-def _encoders_elastic(state, ctrl, th, thd):
-    """Elastic ropes: encoder angles (the motors' own state + homing offset) and motor rates."""
-    for k in range(3):
-        th[k] = state[S_THETA + k] + ctrl[Q_OFFSET + k]
-        thd[k] = state[S_THETA_DOT + k]
-
-
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
-def _encoders_rigid(v0, v1, v2, ctrl, ir0, ir1, ir2, Lp, Jp, th, thd):
-    """Rigid ropes: encoder angles and motor rates from the plant geometry at the carrier's pose."""
-    th[0] = (Lp[1] + Lp[2]) * ir0 + ctrl[Q_OFFSET]
-    th[1] = (Lp[2] + Lp[3]) * ir1 + ctrl[Q_OFFSET + 1]
-    th[2] = (Lp[0] + Lp[1] + Lp[2] + Lp[3]) * ir2 + ctrl[Q_OFFSET + 2]
-    for k in range(3):
-        thd[k] = Jp[k, 0] * v0 + Jp[k, 1] * v1 + Jp[k, 2] * v2
 
 
 ADVANCE_ARGS = """Arguments of :func:`advance`:
