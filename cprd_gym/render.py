@@ -120,12 +120,6 @@ class RigView:
         bar.ax.tick_params(labelsize=6)
 
 
-def canvas_rgb(fig) -> np.ndarray:
-    """Draw an Agg figure and return its pixels as an (H, W, 3) uint8 array."""
-    fig.canvas.draw()
-    return np.asarray(fig.canvas.buffer_rgba())[:, :, :3].copy()
-
-
 class Blitter:
     """Redraw only the moving artists over a cached background (axes, ticks, panes and labels are
     the expensive part of a matplotlib 3-D frame, and the view never changes).
