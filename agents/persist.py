@@ -40,6 +40,7 @@ TASK_KEYS = (
     "cartesian_rate",
     "integral_gain",
     "integral_map",
+    "integral_period",
     "residual_smoothing",
     "feedforward",
 )

@@ -44,6 +44,9 @@ class RigSpec:
     :param integral_log_range: 0 for the linear gain map k = integral_gain max(a, 0); > 0 for the log map
         k = integral_gain exp(integral_log_range (a - 1)).
     :param alpha: filter coefficient of ``setpoint`` / ``voltage`` modes (1 = no filter).
+    :param integral_period: sampling period of the ``integral`` mode's loop [s] (0: the agent period);
+        with a shorter one the loop also integrates at the camera samples inside each agent period
+        (:meth:`ResidualLoop.integrate`).
     :param extra: every other metadata entry (env id and arguments, PD gains, u_max, ...).
     """
 
@@ -57,6 +60,19 @@ class RigSpec:
     alpha: float
     extra: dict = field(default_factory=dict)
     integral_log_range: float = 0.0
+    integral_period: float = 0.0
+
+    @property
+    def ramp_period(self) -> float:
+        """Seconds between two updates of the residual: the integral loop's sampling period, else the agent's."""
+        if self.action_mode == "integral" and self.integral_period > 0:
+            return self.integral_period
+        return self.agent_period
+
+    @property
+    def integral_samples(self) -> int:
+        """Camera samples the integral loop uses per agent period (1 + the :meth:`ResidualLoop.integrate` calls)."""
+        return round(self.agent_period / self.ramp_period)
 
     @property
     def obs_dim(self) -> int:
@@ -87,6 +103,7 @@ class RigSpec:
             alpha=float(action["alpha"]),
             extra=meta,
             integral_log_range=float(action.get("integral_log_range", 0.0)),
+            integral_period=float(action.get("integral_period") or 0.0),
         )
 
     @classmethod
@@ -221,6 +238,11 @@ class ResidualLoop:
       reference);
     * ``voltage``: ``voltage_offset`` [V] to the PD's voltage, before saturation.
 
+    In ``integral`` mode with an ``integral_period`` shorter than the agent period, the ramp lasts one
+    integral period, and at each further camera sample of the agent period (``spec.integral_samples
+    - 1`` of them) call :meth:`integrate` with the camera error and the Jacobian there; the gain stays
+    the one the last action chose.
+
     :param spec: the exported model's :class:`RigSpec`.
     """
 
@@ -234,6 +256,7 @@ class ResidualLoop:
         self.previous = np.zeros(3)
         self._ramp_start = np.zeros(3)
         self._ramp_rate = np.zeros(3)
+        self._gain = np.zeros(3)
 
     def step(self, action: np.ndarray, observation: np.ndarray, jacobian: np.ndarray | None = None) -> np.ndarray:
         """Advance by one period; returns the new residual / bound (also in ``self.residual``).
@@ -255,10 +278,10 @@ class ResidualLoop:
             # the gain is never negative: no action turns the loop into positive feedback
             error = np.asarray(observation, dtype=np.float64)[self.pos_error] * self._pos_scale
             if spec.integral_log_range > 0:
-                gain = spec.integral_gain * np.exp(spec.integral_log_range * (a - 1.0))
+                self._gain = spec.integral_gain * np.exp(spec.integral_log_range * (a - 1.0))
             else:
-                gain = spec.integral_gain * np.maximum(a, 0.0)
-            new = np.clip(self.residual - gain * error * spec.agent_period / spec.bound, -1.0, 1.0)
+                self._gain = spec.integral_gain * np.maximum(a, 0.0)
+            new = np.clip(self.residual - self._gain * error * spec.ramp_period / spec.bound, -1.0, 1.0)
         elif spec.action_mode in ("setpoint", "voltage"):
             new = self.residual + spec.alpha * (a - self.residual)
         else:
@@ -266,6 +289,19 @@ class ResidualLoop:
         self.residual = new
         self._update_ramp(jacobian)
         return new
+
+    def integrate(self, pos_error: np.ndarray, jacobian: np.ndarray) -> np.ndarray:
+        """One further sample of the ``integral`` loop inside an agent period: the camera error [m]
+        measured now (clipped like the observed one) under the gain of the last :meth:`step`."""
+        spec = self.spec
+        if spec.action_mode != "integral" or spec.integral_samples < 2:
+            raise ValueError("integrate is for the integral mode with an integral_period shorter than the agent period")
+        clip = spec.clip * self._pos_scale
+        error = np.clip(np.asarray(pos_error, dtype=np.float64).reshape(3), -clip, clip)
+        self.previous = self.residual.copy()
+        self.residual = np.clip(self.residual - self._gain * error * spec.ramp_period / spec.bound, -1.0, 1.0)
+        self._update_ramp(jacobian)
+        return self.residual
 
     @property
     def _pos_scale(self) -> float:
@@ -298,5 +334,5 @@ class ResidualLoop:
             self._ramp_rate = (self.residual - self.previous) * spec.bound / spec.agent_period
         elif spec.action_mode in ("integral", "cartesian"):
             target = np.asarray(jacobian, dtype=np.float64) @ self.cartesian_offset  # J_d dp, first order in dp
-            start = self._ramp_start + self._ramp_rate * spec.agent_period  # where the last ramp ended
-            self._ramp_start, self._ramp_rate = start, (target - start) / spec.agent_period
+            start = self._ramp_start + self._ramp_rate * spec.ramp_period  # where the last ramp ended
+            self._ramp_start, self._ramp_rate = start, (target - start) / spec.ramp_period

@@ -150,6 +150,12 @@ class TaskBatch:
         (k = integral_gain * max(a, 0), above) or ``"log"`` (k = integral_gain * exp(3.0 (a - 1)), from
         integral_gain / 400 at a = -1 through integral_gain / 20 at a = 0 to integral_gain at a = 1:
         no dead zone, so every action moves the gain, and relative steps of the gain are equally cheap).
+    :param integral_period: sampling period of the ``integral`` mode's loop [s]; None: the agent
+        period. With a shorter one the agent still chooses the gain once per agent period, and the
+        loop integrates the camera error sampled every ``integral_period`` under that gain (each
+        sample with its own sensor noise), as a rig's inner loop at the camera rate would; a fixed
+        action a is then exactly the classical PD(+FF)+I loop of gain integral_gain * a at that rate.
+        Must divide the agent period into a whole number of whole substeps.
     :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
     :param weights: :class:`RewardWeights`.
     :param privileged: observe the wind force.
@@ -174,6 +180,7 @@ class TaskBatch:
         cartesian_rate: float = 0.3,
         integral_gain: float = 10.0,
         integral_map: str = "linear",
+        integral_period: float | None = None,
         reward: str = "tracking",
         weights: RewardWeights | None = None,
         privileged: bool = False,
@@ -221,6 +228,7 @@ class TaskBatch:
             raise ValueError(f"integral_map must be one of {INTEGRAL_MAPS}, got {integral_map!r}")
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
+        slices = _integral_slices(integral_period, agent_period, n_sub, action_mode)
         if reward not in REWARD_MODES:
             raise ValueError(f"reward must be one of {REWARD_MODES}, got {reward!r}")
         raw = np.asarray(scenario.setpoint_bound if setpoint_bound is None else setpoint_bound)
@@ -243,9 +251,10 @@ class TaskBatch:
         if num < 1:
             raise ValueError(f"num must be >= 1, got {num}")
         self.randomization = Randomization.from_arg(randomize)
-        if self.randomization is not None and self.randomization.delay >= n_sub:
+        if self.randomization is not None and self.randomization.delay >= n_sub // slices:
             raise ValueError(
-                f"randomize.delay must be < the agent period in substeps ({n_sub}), got {self.randomization.delay}"
+                f"randomize.delay must be < the agent period (or integral_period) in substeps ({n_sub // slices}), "
+                f"got {self.randomization.delay}"
             )
         self.num = num
         self.agent_period = n_sub * dt
@@ -288,6 +297,10 @@ class TaskBatch:
         self.steps = np.zeros(num, dtype=np.int64)
         self.full_obs = np.zeros((num, full_dim), dtype=np.float64)
         self.noise = np.zeros((num, self.max_steps + 1, 6))
+        self.integral_slices = slices
+        self.integral_period = self.agent_period / slices
+        # camera noise of the integral loop's samples inside each agent period (slice 0 is the observation's)
+        self.slice_noise = np.zeros((num, self.max_steps + 1, slices, 3) if slices > 1 else (num, 1, 1, 3))
         self.terms = np.zeros((num, len(TERM_NAMES)))
         self.reward = np.zeros(num)
         w = self.weights
@@ -308,6 +321,7 @@ class TaskBatch:
             weights=(w.tracking, w.error_scale, w.effort, w.rate, w.saturation, w.failure),
             cartesian_rate=self.cartesian_rate,
             integral_gain=float(integral_gain),
+            integral_slices=slices,
         )
         self.integral_map = integral_map
         self.cfg[CFG["integral_log_range"]] = INTEGRAL_LOG_RANGE if integral_map == "log" else 0.0
@@ -409,6 +423,9 @@ class TaskBatch:
             self.noise[i] = rng.standard_normal(self.noise[i].shape)
             self.noise[i, :, :3] *= self.scenario.position_noise * factor
             self.noise[i, :, 3:] *= self.scenario.velocity_noise * factor
+            if self.integral_slices > 1:  # drawn after the observation's noise: without slices the stream is unchanged
+                self.slice_noise[i] = rng.standard_normal(self.slice_noise[i].shape)
+                self.slice_noise[i] *= self.scenario.position_noise * factor
 
     def _task_step(self, actions: np.ndarray) -> bool:
         """One compiled call for every system; False (nothing changed) when an action is not finite."""
@@ -417,6 +434,7 @@ class TaskBatch:
             self.mem,
             self.gusts,
             self.noise,
+            self.slice_noise,
             self.cfg,
             self.steps,
             self.clipped,
@@ -523,6 +541,23 @@ class TaskBatch:
 
 
 MAX_AGENT_PERIOD = 1.0  # [s]; also never longer than the episode
+
+
+def _integral_slices(integral_period: object, agent_period: float, n_sub: int, action_mode: str) -> int:
+    """Samples of the integral loop per agent period (1 when ``integral_period`` is None)."""
+    if integral_period is None:
+        return 1
+    if action_mode != "integral":
+        raise ValueError(f"integral_period applies to action_mode='integral' only (got {action_mode!r}); leave it None")
+    if not _is_finite_number(integral_period) or integral_period <= 0:
+        raise ValueError(f"integral_period must be None or a number > 0 s, got {integral_period!r}")
+    slices = round(agent_period / integral_period)
+    if slices < 1 or abs(slices * integral_period - agent_period) > 1e-9 * agent_period or n_sub % slices:
+        raise ValueError(
+            f"integral_period must divide agent_period ({agent_period:g} s) into whole substeps, "
+            f"got {integral_period!r}"
+        )
+    return slices
 
 
 def _is_finite_number(value: object) -> bool:

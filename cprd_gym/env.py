@@ -41,6 +41,10 @@ class CPRDEnv(gym.Env):
     | ``setpoint`` | motor-angle residual / bound (30 ms filter) | added to theta^o | ``setpoint_bound`` |
     | ``voltage`` | voltage residual / bound (30 ms filter) | added to u before saturation | 5 V |
 
+    In ``integral`` mode, ``integral_period`` (e.g. 0.01 s under a 0.05 s agent period) lets the loop
+    integrate the camera error at that rate under the gain the agent chose for its period; a constant
+    action a is then exactly the classical PD(+FF)+I loop of gain 10/s * a at that rate.
+
     Motor-angle residuals ramp linearly across each period, so they never step; their rate is not
     fed to the PD's velocity reference, so the PD's velocity term damps fast residual changes instead
     of amplifying measurement noise (K_lv = 130 V/(rad/s)). The total voltage is always saturated at
@@ -117,7 +121,7 @@ class CPRDEnv(gym.Env):
     ## Arguments
     ``gymnasium.make("cprd_gym:CPRD-v0", scenario=..., agent_period=0.01, action_mode="cartesian",
     setpoint_bound=None, voltage_bound=5.0, residual_smoothing=0.03, cartesian_bound=1.0,
-    cartesian_rate=0.3, integral_gain=10.0, integral_map="linear", reward="tracking",
+    cartesian_rate=0.3, integral_gain=10.0, integral_map="linear", integral_period=None, reward="tracking",
     reward_weights=None, privileged=False, feedforward=None, randomize=None, observe="full",
     render_mode=None)``; see
     :class:`cprd_gym.core.TaskBatch` for their meaning (``feedforward=True`` turns the inner loop into
@@ -133,7 +137,8 @@ class CPRDEnv(gym.Env):
     ## Version History
     * v0: initial release (rigid ropes, the paper's model; ``CPRD-Elastic-v0`` with elastic ropes).
       Additions that leave every existing id's default episodes bit-identical (``tests/test_golden.py``):
-      ``integral_map``, the ``errors_sat`` / ``errors_context`` observation sets, the training mixture
+      ``integral_map``, ``integral_period`` (the integral loop samples the camera faster than the agent
+      decides), the ``errors_sat`` / ``errors_context`` observation sets, the training mixture
       ``CPRD-Mix-v0`` and the ``-Gain`` task ids (``cprd_gym.tasks``); the failure penalty is charged once.
     """
 
@@ -151,6 +156,7 @@ class CPRDEnv(gym.Env):
         cartesian_rate: float = 0.3,
         integral_gain: float = 10.0,
         integral_map: str = "linear",
+        integral_period: float | None = None,
         reward: str = "tracking",
         reward_weights: dict[str, float] | None = None,
         privileged: bool = False,
@@ -174,6 +180,7 @@ class CPRDEnv(gym.Env):
                 "cartesian_rate": cartesian_rate,
                 "integral_gain": integral_gain,
                 "integral_map": integral_map,
+                "integral_period": integral_period,
                 "reward": reward,
                 "reward_weights": reward_weights,
                 "privileged": privileged,

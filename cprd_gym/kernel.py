@@ -1019,13 +1019,15 @@ CFG, CFG_WIDTH = _layout(
     ("cartesian_rate", 1),
     ("integral_gain", 1),
     ("integral_log_range", 1),
+    ("integral_slices", 1),
 )
 C_MODE, C_ALPHA, C_PERIOD, C_N_SUB, C_NUM, C_SHADOW, C_POS_NOISE, C_VEL_NOISE, C_DURATION, C_PRIVILEGED = (
     _start(CFG, k)
     for k in ("mode", "alpha", "period", "n_sub", "num", "shadow", "pos_noise", "vel_noise", "duration", "privileged")
 )
-C_BOUND, C_WEIGHTS, C_CARTESIAN_RATE, C_INTEGRAL_GAIN, C_INTEGRAL_LOG_RANGE = (
-    _start(CFG, k) for k in ("bound", "weights", "cartesian_rate", "integral_gain", "integral_log_range")
+C_BOUND, C_WEIGHTS, C_CARTESIAN_RATE, C_INTEGRAL_GAIN, C_INTEGRAL_LOG_RANGE, C_INTEGRAL_SLICES = (
+    _start(CFG, k)
+    for k in ("bound", "weights", "cartesian_rate", "integral_gain", "integral_log_range", "integral_slices")
 )
 # reward weights inside cfg's "weights" block (RewardWeights' field order)
 C_W_TRACKING, C_W_ERROR_SCALE, C_W_EFFORT, C_W_RATE, C_W_SATURATION, C_W_FAILURE = (C_WEIGHTS + j for j in range(6))
@@ -1065,6 +1067,8 @@ def _apply_actions(actions, mem, cfg, obs, clipped):
     mode = int(cfg[C_MODE])
     alpha, period = cfg[C_ALPHA], cfg[C_PERIOD]
     cart_step = cfg[C_CARTESIAN_RATE] * period  # largest change of the Cartesian offset per step [m]
+    # the integral loop samples the camera integral_slices times per agent period (_integral_slice)
+    ramp_period = period / cfg[C_INTEGRAL_SLICES] if mode == MODE_INTEGRAL else period
     Lq, Uq, Jq, jdq = np.empty(4), np.empty((4, 5)), np.empty((3, 3)), np.empty(3)
     for b in range(int(cfg[C_NUM])):
         row = mem[b]
@@ -1085,11 +1089,8 @@ def _apply_actions(actions, mem, cfg, obs, clipped):
             elif mode == MODE_INTEGRAL:
                 # the action sets the gain of an integral loop on the camera error the agent just saw;
                 # never negative (positive feedback), so no action can destabilise the outer loop
-                if cfg[C_INTEGRAL_LOG_RANGE] > 0.0:  # log map: k = integral_gain exp(range (a - 1)), no dead zone
-                    gain = cfg[C_INTEGRAL_GAIN] * math.exp(cfg[C_INTEGRAL_LOG_RANGE] * (a - 1.0))
-                else:
-                    gain = cfg[C_INTEGRAL_GAIN] * max(a, 0.0)
-                new = min(1.0, max(-1.0, res - gain * obs[b, O_POS_ERROR + k] * E_POS * period / bound))
+                gain = _integral_gain(cfg, a)
+                new = min(1.0, max(-1.0, res - gain * obs[b, O_POS_ERROR + k] * E_POS * ramp_period / bound))
             else:
                 new = res + alpha * (a - res)
             if mode == MODE_VOLTAGE:
@@ -1099,8 +1100,85 @@ def _apply_actions(actions, mem, cfg, obs, clipped):
                 row[M_RATE + k] = (new - res) * bound / period
             row[M_RES + k] = new
         if mode == MODE_CARTESIAN or mode == MODE_INTEGRAL:
-            _offset_to_motor_residual(row, cfg, period, Lq, Uq, Jq, jdq)
+            _offset_to_motor_residual(row, cfg, ramp_period, Lq, Uq, Jq, jdq)
         clipped[b] += was_clipped
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _integral_gain(cfg, a):
+    """Gain [1/s] of the ``integral`` mode for a clipped action a (linear map with a dead zone, or log map)."""
+    if cfg[C_INTEGRAL_LOG_RANGE] > 0.0:  # log map: k = integral_gain exp(range (a - 1)), no dead zone
+        return cfg[C_INTEGRAL_GAIN] * math.exp(cfg[C_INTEGRAL_LOG_RANGE] * (a - 1.0))
+    return cfg[C_INTEGRAL_GAIN] * max(a, 0.0)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _integral_slice(actions, mem, cfg, slice_noise, steps, s):
+    """Slice s >= 1 of an agent period in ``integral`` mode: the loop integrates the camera error
+    measured now (its own noise sample), with the gain the agent chose at the period's start."""
+    ramp_period = cfg[C_PERIOD] / cfg[C_INTEGRAL_SLICES]
+    clip = OBS_CLIP * E_POS  # as the observed error the first slice integrates
+    Lq, Uq, Jq, jdq = np.empty(4), np.empty((4, 5)), np.empty((3, 3)), np.empty(3)
+    for b in range(int(cfg[C_NUM])):
+        row = mem[b]
+        j = min(steps[b], slice_noise.shape[1] - 1)
+        for k in range(3):
+            error = row[M_S0 + S_P + k] + slice_noise[b, j, s, k] - row[M_A0 + A_P_REF + k]
+            error = min(clip, max(-clip, error))
+            step = _integral_gain(cfg, actions[b, k]) * error * ramp_period / cfg[C_BOUND + k]
+            row[M_RES + k] = min(1.0, max(-1.0, row[M_RES + k] - step))
+        _offset_to_motor_residual(row, cfg, ramp_period, Lq, Uq, Jq, jdq)
+
+
+# Period statistics merged over the slices of an agent period (_merge_slice_statistics)
+SLICE_SUM, SLICE_WIDTH = _layout(("sat", 3), ("mse", 1), ("slack", 1), ("motor_mse", 1), ("energy", 1), ("n", 1))
+SLICE_MAX_ERR, SLICE_MIN_TENSION = SLICE_WIDTH, SLICE_WIDTH + 1
+_SS_SAT, _SS_MSE, _SS_SLACK, _SS_MMSE, _SS_EN, _SS_N = (
+    _start(SLICE_SUM, k) for k in ("sat", "mse", "slack", "motor_mse", "energy", "n")
+)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _merge_slice_statistics(mem, acc, last):
+    """Accumulate one slice's statistics (``AUX``) of every row into ``acc``; after the last slice write
+    the period's statistics back, as one advance call over the whole period reports them."""
+    for r in range(mem.shape[0]):
+        row = mem[r]
+        n = row[M_A0 + A_NSUB]
+        for k in range(3):
+            acc[r, _SS_SAT + k] += row[M_A0 + A_SAT + k] * n
+        acc[r, _SS_MSE] += row[M_A0 + A_MSE] * n
+        acc[r, _SS_SLACK] += row[M_A0 + A_SLACK] * n
+        acc[r, _SS_MMSE] += row[M_A0 + A_MMSE] * n
+        acc[r, _SS_EN] += row[M_A0 + A_EN]
+        acc[r, _SS_N] += n
+        acc[r, SLICE_MAX_ERR] = max(acc[r, SLICE_MAX_ERR], row[M_A0 + A_MAXE])
+        acc[r, SLICE_MIN_TENSION] = min(acc[r, SLICE_MIN_TENSION], row[M_A0 + A_MINT])
+        if last:
+            total = max(acc[r, _SS_N], 1.0)
+            for k in range(3):
+                row[M_A0 + A_SAT + k] = acc[r, _SS_SAT + k] / total
+            row[M_A0 + A_MSE] = acc[r, _SS_MSE] / total
+            row[M_A0 + A_SLACK] = acc[r, _SS_SLACK] / total
+            row[M_A0 + A_MMSE] = acc[r, _SS_MMSE] / total
+            row[M_A0 + A_EN] = acc[r, _SS_EN]
+            row[M_A0 + A_NSUB] = acc[r, _SS_N]
+            row[M_A0 + A_MAXE] = acc[r, SLICE_MAX_ERR]
+            row[M_A0 + A_MINT] = acc[r, SLICE_MIN_TENSION]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _sliced_substeps(actions, mem, gusts, slice_noise, cfg, steps):
+    """The physics substeps of one agent period in ``integral_slices`` slices, the integral loop
+    updating between them."""
+    slices = int(cfg[C_INTEGRAL_SLICES])
+    acc = np.zeros((mem.shape[0], SLICE_WIDTH + 2))
+    acc[:, SLICE_MIN_TENSION] = math.inf
+    for s in range(slices):
+        if s > 0:
+            _integral_slice(actions, mem, cfg, slice_noise, steps, s)
+        _physics_substeps(mem, gusts, int(cfg[C_N_SUB]) // slices)
+        _merge_slice_statistics(mem, acc, s == slices - 1)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -1179,7 +1257,7 @@ def _reward_terms(actions, mem, cfg, terms, reward, failed_before):
 
 
 @njit(cache=True, error_model="numpy")
-def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, reward):
+def _task_step(actions, mem, gusts, noise, slice_noise, cfg, steps, clipped, obs, terms, reward):
     """One agent step for every system, like dm_control's ``Environment.step``: apply the action, the
     physics substeps, then observation and reward terms; termination is each row's ``S_STATUS``.
 
@@ -1192,7 +1270,10 @@ def _task_step(actions, mem, gusts, noise, cfg, steps, clipped, obs, terms, rewa
     for b in range(num):
         failed_before[b] = mem[b, M_STATUS] != STATUS_OK
     _apply_actions(actions, mem, cfg, obs, clipped)
-    _physics_substeps(mem, gusts, int(cfg[C_N_SUB]))
+    if cfg[C_INTEGRAL_SLICES] > 1.0:
+        _sliced_substeps(actions, mem, gusts, slice_noise, cfg, steps)
+    else:
+        _physics_substeps(mem, gusts, int(cfg[C_N_SUB]))
     for b in range(num):
         steps[b] += 1
     _observation(mem, noise, steps, cfg, obs)

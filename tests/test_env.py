@@ -12,6 +12,7 @@ import cprd_gym
 from cprd_gym import ENV_IDS, CPRDParams, Disturbance, Move, Trajectory, build_system, run
 from cprd_gym.core import TERM_NAMES, TaskBatch
 from cprd_gym.env import CPRDEnv
+from cprd_gym.kernel import AUX
 from cprd_gym.paper import run_example
 from cprd_gym.simulator import Safety
 
@@ -330,3 +331,66 @@ def test_default_references_are_feasible_for_the_ideal_system():
 
 def test_safety_defaults():
     assert Safety().z_min > 0 and cprd_gym.ENV_IDS["CPRD-v0"] == "default"
+
+
+# The integral loop's own sampling period (integral_period) ------------------------------------------
+INTEGRAL_TASK = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05, "feedforward": True,
+                 "reward": "pd_relative"}  # fmt: skip
+
+
+def _integral_rollout(env_id, kwargs, actions, seed=3):
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=seed)
+    task = env.unwrapped.task
+    rows = []
+    for a in actions:
+        _, reward, *_ = env.step(a)
+        rows.append((task.states[0].copy(), reward, task.residual[0].copy(), task.aux[0].copy()))
+    return rows
+
+
+def test_integral_period_equal_to_the_agent_period_changes_nothing():
+    actions = [np.full(3, 0.4)] * 20
+    a = _integral_rollout("CPRD-v0", INTEGRAL_TASK, actions)
+    b = _integral_rollout("CPRD-v0", {**INTEGRAL_TASK, "integral_period": 0.05}, actions)
+    assert all(np.array_equal(x[0], y[0]) and x[1] == y[1] for x, y in zip(a, b, strict=True))
+
+
+def test_sliced_period_reports_the_statistics_of_the_whole_period():
+    """Zero action: the physics in five slices is the physics in one call; the merged period statistics
+    (mean squared error, substeps) are those of one call up to rounding."""
+    actions = [np.zeros(3)] * 30
+    a = _integral_rollout("CPRD-v0", INTEGRAL_TASK, actions)
+    b = _integral_rollout("CPRD-v0", {**INTEGRAL_TASK, "integral_period": 0.01}, actions)
+    for x, y in zip(a, b, strict=True):
+        assert np.array_equal(x[0], y[0])
+        assert y[3][AUX["substeps"]] == 500
+        np.testing.assert_allclose(y[3][AUX["mse"]], x[3][AUX["mse"]], rtol=1e-12)
+        np.testing.assert_allclose(y[1], x[1], rtol=1e-12, atol=1e-12)
+
+
+def test_integral_period_is_the_loop_of_a_faster_agent_holding_its_gain():
+    """Noise-free Paper1: 50 ms decisions with a 10 ms loop = 10 ms steps with each action held 5 times."""
+    actions = np.random.default_rng(0).uniform(-0.2, 1.0, (16, 3))
+    sliced = _integral_rollout("CPRD-Paper1-v0", {**INTEGRAL_TASK, "integral_period": 0.01}, actions)
+    fast = _integral_rollout("CPRD-Paper1-v0", {**INTEGRAL_TASK, "agent_period": 0.01}, np.repeat(actions, 5, axis=0))
+    for x, y in zip(sliced, fast[4::5], strict=True):
+        np.testing.assert_allclose(x[0], y[0], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(x[2], y[2], rtol=0, atol=1e-12)
+    assert np.abs(sliced[-1][2]).max() > 1e-6  # the offset moved
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"action_mode": "cartesian", "integral_period": 0.01}, "integral_period applies to action_mode='integral'"),
+        ({**INTEGRAL_TASK, "integral_period": 0.03}, "integral_period must divide agent_period"),
+        ({**INTEGRAL_TASK, "integral_period": -0.01}, "integral_period must be None or a number > 0"),
+        ({**INTEGRAL_TASK, "integral_period": "0.01"}, "integral_period must be None or a number > 0"),
+        ({**INTEGRAL_TASK, "integral_period": 0.00015}, "integral_period must divide agent_period"),
+        ({**INTEGRAL_TASK, "integral_period": 0.001, "randomize": {"delay": 12}}, "randomize.delay must be <"),
+    ],
+)
+def test_integral_period_bad_values(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        gym.make("CPRD-v0", **kwargs)

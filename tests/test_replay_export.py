@@ -309,3 +309,36 @@ def test_rig_loop_and_context_filter_reproduce_the_default_formulation():
         fields = env_fields(env)
         fields |= context.update(fields["pos_error"])
     assert np.abs(task.residual[0]).max() > 1e-5
+
+
+def test_rig_loop_integrates_at_the_integral_period():
+    """integral_period 10 ms under 50 ms decisions (the default formulation): the rig calls step at each
+    decision and integrate at the four camera samples between; its residual and ramp are the env's.
+    The camera samples come from a 10 ms env holding each action (noise-free Paper1: the same physics)."""
+    kwargs = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05, "integral_period": 0.01,
+              "feedforward": True}  # fmt: skip
+    meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), "CPRD-Paper1-v0")
+    spec = rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in meta.items()})
+    assert spec.integral_samples == 5 and spec.ramp_period == pytest.approx(0.01)
+    sliced = gym.make("CPRD-Paper1-v0", **kwargs)
+    camera = gym.make("CPRD-Paper1-v0", **{**kwargs, "agent_period": 0.01})
+    obs_sliced, _ = sliced.reset(seed=4)
+    camera.reset(seed=4)
+    loop, task = rig.ResidualLoop(spec), sliced.unwrapped.task
+    rng = np.random.default_rng(5)
+    for _ in range(12):
+        action = rng.uniform(-0.3, 1.0, 3)
+        loop.step(action, obs_sliced, model_jacobian(camera))
+        for _ in range(1, 5):
+            camera.step(action)
+            loop.integrate(env_fields(camera)["pos_error"], model_jacobian(camera))
+        camera.step(action)
+        obs_sliced, *_ = sliced.step(action)
+        np.testing.assert_allclose(loop.residual, task.residual[0], atol=1e-9, rtol=0)
+        np.testing.assert_allclose(loop.ramp_start, task.dth[0], atol=1e-9, rtol=0)
+        np.testing.assert_allclose(loop.ramp_rate, task.dth_rate[0], atol=1e-7, rtol=0)
+    assert np.abs(task.residual[0]).max() > 1e-6
+    with pytest.raises(ValueError, match="integrate is for the integral mode"):
+        rig.ResidualLoop(rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in export.rig_metadata(
+            Controller("x", PDPolicy(), {**kwargs, "integral_period": None}), "CPRD-v0").items()})).integrate(
+            np.zeros(3), np.eye(3))  # fmt: skip
