@@ -42,8 +42,10 @@ from .persist import atomic_write
 from .report import RANDOMIZED_SUFFIX
 
 # 1_000_000 + i were the evaluation seeds until 2026-12-15; this session compared candidate training
-# formulations on them, so they became validation seeds and the benchmark moved to a fresh range.
+# formulations on them, so they became validation seeds (--validation: for choosing between candidates)
+# and the benchmark moved to a fresh range, on which no choice is made.
 EVAL_SEED0 = 3_000_000
+VALIDATION_SEED0 = 1_000_000
 SCENARIO_IDS = tuple(cprd_gym.ENV_IDS)
 
 
@@ -377,6 +379,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=Path("out/benchmark"), help="output folder")
     parser.add_argument("--no-plots", action="store_true")
     parser.add_argument(
+        "--validation",
+        action="store_true",
+        help=f"evaluate on the validation seeds {VALIDATION_SEED0} + i (to choose between candidates) instead of "
+        f"the evaluation seeds {EVAL_SEED0} + i (headline figures)",
+    )
+    parser.add_argument(
         "--no-randomization", action="store_true", help="skip the second pass with the env's domain randomisation"
     )
     args = parser.parse_args(argv)
@@ -390,6 +398,7 @@ def main(argv: list[str] | None = None) -> None:
     if not existing.is_dir():
         fail(f"--out {args.out}: {existing} is a file; give a folder (checked before anything is evaluated)")
     scenarios = tuple(args.scenario or SCENARIO_IDS)
+    seed0 = VALIDATION_SEED0 if args.validation else EVAL_SEED0
     try:
         unknown = [s for s in scenarios if s not in SCENARIO_IDS]
         if unknown:
@@ -401,7 +410,8 @@ def main(argv: list[str] | None = None) -> None:
             "# Benchmark: learned vs classical control\n\n"
             f"Command: `{command}`; "
             f"{time.strftime('%Y-%m-%d %H:%M %Z')}; {os.cpu_count()} CPU cores, torch threads "
-            f"{_torch_threads()}; evaluation seeds {EVAL_SEED0} .. {EVAL_SEED0 + args.episodes - 1}.\n"
+            f"{_torch_threads()}; {'validation' if args.validation else 'evaluation'} seeds {seed0} .. "
+            f"{seed0 + args.episodes - 1}.\n"
         )
         _, rows = run_benchmark(
             controllers,
@@ -411,6 +421,7 @@ def main(argv: list[str] | None = None) -> None:
             make_plots=not args.no_plots,
             with_randomization=not args.no_randomization,
             header=header,
+            seed0=seed0,
         )
     except ValueError as exc:
         fail(str(exc))

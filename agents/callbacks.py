@@ -127,9 +127,10 @@ class TrackingEvalCallback(EvalCallback):
 
 def classical_levels(eval_env, env_kwargs: dict[str, Any], n_episodes: int) -> dict[str, float]:
     """Mean RMSE [mm] of PD and of each classical controller on the episodes of ``eval_env`` (same id,
-    seed and number of systems, the agent's period), each in its own formulation: the agent's
-    ``env_kwargs`` without feedforward (a formulation may put the residual on PD + u^o), then the
-    controller's own arguments."""
+    seed and number of systems, the agent's period; a classical integral loop at the agent's
+    ``integral_period`` when it has one), each in its own formulation: the agent's ``env_kwargs``
+    without feedforward (a formulation may put the residual on PD + u^o), then the controller's own
+    arguments."""
     from stable_baselines3.common.vec_env import VecMonitor
 
     from cprd_gym.vector import make_sb3_vec_env
@@ -143,6 +144,9 @@ def classical_levels(eval_env, env_kwargs: dict[str, Any], n_episodes: int) -> d
     for name in ("PD", *CLASSICAL_LEVELS):
         ctrl = classical(name)
         kwargs = {**env_kwargs, "feedforward": False, **ctrl.env_kwargs}
+        if kwargs.get("action_mode") != "integral" and kwargs.get("integral_period"):
+            # a classical integral loop runs at the rate the agent's integral loop samples the camera
+            kwargs["agent_period"] = kwargs.pop("integral_period")
         env = VecMonitor(
             make_sb3_vec_env(base.env_id, base.num_envs, seed=base.fixed_seed, fixed_episodes=True, **kwargs)
         )
