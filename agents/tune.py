@@ -41,11 +41,15 @@ NET_ARCHS = {"64-64": [64, 64], "256-256": [256, 256], "400-300": [400, 300]}
 
 
 def env_space(trial) -> dict[str, Any]:
-    """The env formulation keys the project found to matter (README, "What mattered")."""
+    """The env formulation keys the project found to matter (README, "What mattered"). The integral mode's
+    loop keeps sampling the camera every 10 ms whatever the agent period (``integral_period``; the other
+    modes have none)."""
+    action_mode = trial.suggest_categorical("action_mode", ["integral", "cartesian", "setpoint"])
     return {
-        "env_kwargs.action_mode": trial.suggest_categorical("action_mode", ["integral", "cartesian", "setpoint"]),
+        "env_kwargs.action_mode": action_mode,
         "env_kwargs.agent_period": trial.suggest_categorical("agent_period", [0.01, 0.02, 0.05]),
-        "env_kwargs.observe": trial.suggest_categorical("observe", ["errors", "full"]),
+        "env_kwargs.observe": trial.suggest_categorical("observe", ["errors", "errors_context", "full"]),
+        "env_kwargs.integral_period": 0.01 if action_mode == "integral" else None,
     }
 
 

@@ -155,7 +155,8 @@ class TaskBatch:
         loop integrates the camera error sampled every ``integral_period`` under that gain (each
         sample with its own sensor noise), as a rig's inner loop at the camera rate would; a fixed
         action a is then exactly the classical PD(+FF)+I loop of gain integral_gain * a at that rate.
-        Must divide the agent period into a whole number of whole substeps.
+        Must divide the agent period into a whole number of whole substeps; the other action modes
+        ignore it.
     :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
     :param weights: :class:`RewardWeights`.
     :param privileged: observe the wind force.
@@ -547,10 +548,10 @@ def _integral_slices(integral_period: object, agent_period: float, n_sub: int, a
     """Samples of the integral loop per agent period (1 when ``integral_period`` is None)."""
     if integral_period is None:
         return 1
-    if action_mode != "integral":
-        raise ValueError(f"integral_period applies to action_mode='integral' only (got {action_mode!r}); leave it None")
     if not _is_finite_number(integral_period) or integral_period <= 0:
         raise ValueError(f"integral_period must be None or a number > 0 s, got {integral_period!r}")
+    if action_mode != "integral":  # the other modes have no integral loop (a registered formulation may carry it)
+        return 1
     slices = round(agent_period / integral_period)
     if slices < 1 or abs(slices * integral_period - agent_period) > 1e-9 * agent_period or n_sub % slices:
         raise ValueError(

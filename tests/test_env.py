@@ -383,7 +383,6 @@ def test_integral_period_is_the_loop_of_a_faster_agent_holding_its_gain():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"action_mode": "cartesian", "integral_period": 0.01}, "integral_period applies to action_mode='integral'"),
         ({**INTEGRAL_TASK, "integral_period": 0.03}, "integral_period must divide agent_period"),
         ({**INTEGRAL_TASK, "integral_period": -0.01}, "integral_period must be None or a number > 0"),
         ({**INTEGRAL_TASK, "integral_period": "0.01"}, "integral_period must be None or a number > 0"),
@@ -394,3 +393,11 @@ def test_integral_period_is_the_loop_of_a_faster_agent_holding_its_gain():
 def test_integral_period_bad_values(kwargs, message):
     with pytest.raises(ValueError, match=message):
         gym.make("CPRD-v0", **kwargs)
+
+
+def test_integral_period_is_ignored_by_modes_without_an_integral_loop():
+    """A registered formulation may carry it into a cartesian-mode classical controller's env."""
+    actions = [np.full(3, 0.3)] * 10
+    plain = _integral_rollout("CPRD-v0", {"action_mode": "cartesian"}, actions)
+    carried = _integral_rollout("CPRD-v0", {"action_mode": "cartesian", "integral_period": 0.005}, actions)
+    assert all(np.array_equal(x[0], y[0]) and x[1] == y[1] for x, y in zip(plain, carried, strict=True))
