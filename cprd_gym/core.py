@@ -3,14 +3,15 @@
 :class:`TaskBatch` owns the packed arrays of N systems (plus N PD-only shadow systems when the
 reward compares against PD), turns actions into residuals, steps the kernel, and computes
 observations, reward terms, termination and info. :class:`~cprd_gym.env.CPRDEnv` is this with N = 1,
-:class:`~cprd_gym.vector.CPRDVectorEnv` and the SB3 adapter use it with N > 1.
+:class:`~cprd_gym.vector.CPRDVectorEnv` and the SB3 adapter use it with N > 1. What a batch runs is
+one :class:`~cprd_gym.task_config.TaskConfig` (the envs' arguments, validated).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -20,7 +21,6 @@ from .dynamics import ideal_voltage_along
 from .kernel import (
     CFG,
     CFG_WIDTH,
-    E_POS,
     MEM,
     MEM_WIDTH,
     OBS_CLIP,
@@ -34,11 +34,24 @@ from .kernel import (
     _task_step,
 )
 from .kinematics import jacobian, motor_angles
-from .scenarios import SCENARIOS, Episode, Randomization, Scenario, draw_episode, randomised_values
+from .scenarios import Episode, Scenario, draw_episode, randomised_values
 from .simulator import Safety, build_system
 
-ACTION_MODES = ("cartesian", "integral", "setpoint", "voltage")
-INTEGRAL_MAPS = ("linear", "log")
+# The formulation's choices, the observation sets and the reward weights are declared with the
+# task's configuration (task_config.py); re-exported here (__all__), where callers have always found them.
+from .task_config import (
+    ACTION_MODES,
+    CONTEXT_FIELDS,
+    CONTEXT_NAMES,
+    CONTEXT_TAU,
+    INTEGRAL_MAPS,
+    MAX_AGENT_PERIOD,
+    OBSERVATION_SETS,
+    REWARD_MODES,
+    RewardWeights,
+    TaskConfig,
+)
+
 # log map of the integral mode: k = integral_gain * exp(INTEGRAL_LOG_RANGE (a - 1)), so a = -1, 0, 1 give
 # integral_gain / 400, / 20 and x 1 (0.05, 1 and 20 /s for integral_gain = 20)
 INTEGRAL_LOG_RANGE = 0.5 * math.log(400.0)
@@ -48,43 +61,12 @@ MODE_CODES = {
     "setpoint": K.MODE_SETPOINT,
     "voltage": K.MODE_VOLTAGE,
 }
-REWARD_MODES = ("tracking", "pd_relative")
 _STATE_P, _AUX_P_REF, _AUX_THETA = K.STATE["p"], K.AUX["p_ref"], K.AUX["theta"]
 _AUX_THETA_REF, _AUX_U, _AUX_SAT = K.AUX["theta_ref"], K.AUX["u"], K.AUX["sat_frac"]
 # The observation's fields (OBS_FIELDS, PRIVILEGED_FIELD, OBS_DIM) and the reward terms (TERM_NAMES) are
-# declared in kernel.py, beside the compiled code that fills them.
-# Context fields, filtered from the camera error over the last CONTEXT_TAU seconds by the task layer
-# (a rig computes them from the same camera samples): they tell a steady bias, which integral action
-# removes, from noise, lag and sway, which it amplifies.
-CONTEXT_TAU = 0.5
+# declared in kernel.py, beside the compiled code that fills them; the observation sets and the context
+# fields the task layer appends (CONTEXT_FIELDS, filtered over CONTEXT_TAU) in task_config.py.
 POS_ERROR = slice(K.O_POS_ERROR, K.O_POS_ERROR + 3)  # the camera error the context fields filter
-CONTEXT_FIELDS = (
-    ("error_trend", 3, "camera position error, low-passed (time constant 0.5 s)", "m", E_POS),
-    ("error_roughness", 3, "RMS change of the camera error per agent step, low-passed (0.5 s)", "m", E_POS),
-)
-CONTEXT_NAMES = tuple(f[0] for f in CONTEXT_FIELDS)
-# Observation sets: "errors" drops what says where the robot is and when (reference position, PD
-# command, saturation, phase), so that a policy must act on tracking errors and cannot key on the
-# task's layout. (A policy trained where motors never saturate leaves its saturation weights
-# untrained; measured: an SAC agent trained on CPRD-v0 answered Paper1's saturation with offsets.)
-_ERRORS = (
-    "pos_error",
-    "vel_error",
-    "motor_error",
-    "motor_rate_error",
-    "ref_velocity",
-    "preview_0.1s",
-    "preview_0.3s",
-)
-OBSERVATION_SETS = {
-    "full": tuple(f[0] for f in OBS_FIELDS),
-    "errors": (*_ERRORS, "residual"),
-    # "errors" plus the saturation of the last period: what a policy trained where motors saturate
-    # (a mixture with CPRD-Saturating-v0) needs to see when integral action hurts.
-    "errors_sat": (*_ERRORS, "saturation", "residual"),
-    # "errors_sat" plus the context fields (bias vs noise, lag and sway), which the task layer appends last
-    "errors_context": (*_ERRORS, "saturation", "residual", *CONTEXT_NAMES),
-}
 
 
 def observation_columns(observe: str, privileged: bool) -> np.ndarray:
@@ -101,190 +83,84 @@ def observation_columns(observe: str, privileged: bool) -> np.ndarray:
     return np.asarray(cols, dtype=np.int64)
 
 
-@dataclass(frozen=True)
-class RewardWeights:
-    """Weights of the named reward terms (all terms are <= 0 except ``improvement``).
-
-    :param tracking: weight of -log(1 + e / error_scale), e the RMS Cartesian error over the period.
-    :param error_scale: error at which the tracking penalty is log 2 per unit weight [m].
-    :param effort: weight of -mean(a^2) (normalised residual).
-    :param rate: weight of -mean((a - a_prev)^2), against chattering.
-    :param saturation: weight of -mean fraction of the period the motors were saturated.
-    :param failure: penalty when the episode terminates on a failure.
-    """
-
-    tracking: float = 1.0
-    error_scale: float = 0.005
-    effort: float = 0.02
-    rate: float = 0.1
-    saturation: float = 1.0
-    failure: float = 50.0
-
-
 class TaskBatch:
     """N residual-control episodes of one scenario, stepped together.
 
-    :param scenario: a :class:`Scenario` or the key of one in ``SCENARIOS``.
+    Either ``TaskBatch(config, num)`` with a :class:`~cprd_gym.task_config.TaskConfig`, or the keyword
+    form ``TaskBatch(scenario, num, **kwargs)``, which builds the configuration from the env's
+    arguments (``kwargs``: the fields of :class:`~cprd_gym.task_config.TaskConfig`, documented there).
+
+    :param config: a :class:`~cprd_gym.task_config.TaskConfig` or, for the keyword form, the scenario
+        (a :class:`Scenario` or the key of one in ``SCENARIOS``).
     :param num: number of systems.
-    :param agent_period: seconds per agent step; a whole multiple of the physics dt.
-    :param action_mode: ``"cartesian"`` (the action is the rate of an offset dp of the Cartesian
-        reference; the PD's motor-angle reference gets J_model(p^o) dp, first order in dp),
-        ``"setpoint"`` (residual added to the PD's motor-angle reference) or ``"voltage"`` (residual
-        added to the PD's voltage before saturation).
-    :param setpoint_bound: bound of the setpoint residual per motor [rad] (None: the scenario's).
-    :param voltage_bound: bound of the voltage residual [V].
-    :param residual_smoothing: time constant of the first-order filter between the agent's action
-        and the applied residual in ``setpoint`` and ``voltage`` modes [s]; 0 applies the action
-        directly. Motor-angle residuals (``setpoint``, ``cartesian``) ramp linearly across each period.
-    :param cartesian_bound: largest Cartesian offset per axis in ``cartesian`` mode [m].
-    :param cartesian_rate: offset rate at action +-1 in ``cartesian`` mode [m/s]; the offset integrates
-        the action, so it cannot chatter faster than this.
-    :param integral_gain: largest gain of the ``integral`` mode [1/s]: there the action a sets, per
-        axis, the gain k = integral_gain * max(a, 0) of an integral loop on the camera error as the
-        agent observed it (clipped at +-10 cm), d(dp)/dt = -k e_measured (a <= 0: the PD alone), with
-        the same offset bound and Jacobian map as ``cartesian``. The gain is never negative, so no
-        action, however far outside the training distribution, turns the outer loop into positive
-        feedback (measured: with a signed gain, PPO trained on CPRD-v0 answered Paper1 with negative
-        gains, 73x PD's error).
-    :param integral_map: how the ``integral`` mode maps an action to a gain: ``"linear"``
-        (k = integral_gain * max(a, 0), above) or ``"log"`` (k = integral_gain * exp(3.0 (a - 1)), from
-        integral_gain / 400 at a = -1 through integral_gain / 20 at a = 0 to integral_gain at a = 1:
-        no dead zone, so every action moves the gain, and relative steps of the gain are equally cheap).
-    :param integral_period: sampling period of the ``integral`` mode's loop [s]; None: the agent
-        period. With a shorter one the agent still chooses the gain once per agent period, and the
-        loop integrates the camera error sampled every ``integral_period`` under that gain (each
-        sample with its own sensor noise), as a rig's inner loop at the camera rate would; a fixed
-        action a is then exactly the classical PD(+FF)+I loop of gain integral_gain * a at that rate.
-        Must divide the agent period into a whole number of whole substeps; the other action modes
-        ignore it.
-    :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
-    :param weights: :class:`RewardWeights`.
-    :param privileged: observe the wind force.
-    :param safety: failure thresholds.
-    :param feedforward: override the scenario's PD feedforward (PD + u^o baseline).
-    :param observe: observation set, ``"full"`` (every field of ``OBS_FIELDS``) or ``"errors"``
-        (without the reference position, the PD command, saturation and the phase; ``OBSERVATION_SETS``).
-    :param randomize: domain randomisation at every reset (:class:`~cprd_gym.scenarios.Randomization`):
-        None or False (off), True (the documented defaults) or a mapping of its fields.
+    :param safety: failure thresholds (default: no margin to the box, 5 cm below the anchor plane).
+    :param weights: :class:`RewardWeights`, the keyword form's older spelling of ``reward_weights``.
+    :param kwargs: the other fields of :class:`~cprd_gym.task_config.TaskConfig` (keyword form only).
     """
 
     def __init__(
         self,
-        scenario: Scenario | str = "default",
+        config: TaskConfig | Scenario | str = "default",
         num: int = 1,
-        agent_period: float = 0.01,
-        action_mode: str = "cartesian",
-        setpoint_bound: float | tuple[float, float, float] | None = None,
-        voltage_bound: float = 5.0,
-        residual_smoothing: float = 0.03,
-        cartesian_bound: float = 1.0,
-        cartesian_rate: float = 0.3,
-        integral_gain: float = 10.0,
-        integral_map: str = "linear",
-        integral_period: float | None = None,
-        reward: str = "tracking",
-        weights: RewardWeights | None = None,
-        privileged: bool = False,
+        *,
         safety: Safety | None = None,
-        feedforward: bool | None = None,
-        randomize: bool | dict | Randomization | None = None,
-        observe: str = "full",
+        weights: RewardWeights | None = None,
+        **kwargs: Any,
     ) -> None:
-        if isinstance(scenario, str):
-            if scenario not in SCENARIOS:
-                raise ValueError(f"unknown scenario {scenario!r}; valid: {sorted(SCENARIOS)}")
-            scenario = SCENARIOS[scenario]
-        if not isinstance(scenario, Scenario):
-            raise ValueError(f"scenario must be a Scenario or one of {sorted(SCENARIOS)}, got {scenario!r}")
-        for name, value in (("feedforward", feedforward), ("privileged", privileged)):
-            if not (isinstance(value, (bool, np.bool_)) or (name == "feedforward" and value is None)):
-                allowed = "True, False or None" if name == "feedforward" else "True or False"
-                raise ValueError(f"{name} must be {allowed}, got {value!r}")
+        config = _config_from(config, weights, kwargs)
         if not isinstance(num, (int, np.integer)) or isinstance(num, bool):
             raise ValueError(f"num (number of envs) must be an integer >= 1, got {num!r}")
-        for name, value in (
-            ("agent_period", agent_period),
-            ("voltage_bound", voltage_bound),
-            ("residual_smoothing", residual_smoothing),
-            ("cartesian_bound", cartesian_bound),
-            ("cartesian_rate", cartesian_rate),
-            ("integral_gain", integral_gain),
-        ):
-            if not _is_finite_number(value):
-                raise ValueError(f"{name} must be a finite number, got {value!r}")
-        if feedforward is not None:
-            scenario = dataclasses.replace(scenario, feedforward=bool(feedforward))
-        self.scenario = scenario
-        dt = scenario.params.dt
-        longest = min(MAX_AGENT_PERIOD, scenario.duration)
-        if agent_period > longest + 1e-12:
-            raise ValueError(
-                f"agent_period must be in (0, {longest:g}] s (at most 1 s and the episode's {scenario.duration:g} s), "
-                f"got {agent_period!r}"
-            )
-        n_sub = round(agent_period / dt)
-        if not (agent_period > 0 and n_sub >= 1 and abs(n_sub * dt - agent_period) < 1e-9 * max(agent_period, 1.0)):
-            raise ValueError(f"agent_period must be a positive whole multiple of dt = {dt} s, got {agent_period!r}")
-        if integral_map not in INTEGRAL_MAPS:
-            raise ValueError(f"integral_map must be one of {INTEGRAL_MAPS}, got {integral_map!r}")
-        if action_mode not in ACTION_MODES:
-            raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
-        slices = _integral_slices(integral_period, agent_period, n_sub, action_mode)
-        if reward not in REWARD_MODES:
-            raise ValueError(f"reward must be one of {REWARD_MODES}, got {reward!r}")
-        raw = np.asarray(scenario.setpoint_bound if setpoint_bound is None else setpoint_bound)
-        if raw.dtype.kind not in "iuf" or raw.shape not in ((), (3,)):
-            raise ValueError(f"setpoint_bound must be None, a number or 3 numbers > 0 rad, got {setpoint_bound!r}")
-        bound = np.broadcast_to(raw.astype(np.float64), 3).copy()
-        if not np.all(np.isfinite(bound)) or np.any(bound <= 0):
-            raise ValueError(f"setpoint_bound must be > 0 rad, got {setpoint_bound!r}")
-        if not (math.isfinite(voltage_bound) and voltage_bound > 0):
-            raise ValueError(f"voltage_bound must be > 0 V, got {voltage_bound!r}")
-        for name, value in (
-            ("cartesian_bound", cartesian_bound),
-            ("cartesian_rate", cartesian_rate),
-            ("integral_gain", integral_gain),
-        ):
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"{name} must be > 0, got {value!r}")
-        if not (math.isfinite(residual_smoothing) and residual_smoothing >= 0):
-            raise ValueError(f"residual_smoothing must be >= 0 s, got {residual_smoothing!r}")
         if num < 1:
             raise ValueError(f"num must be >= 1, got {num}")
-        self.randomization = Randomization.from_arg(randomize)
-        if self.randomization is not None and self.randomization.delay >= n_sub // slices:
-            raise ValueError(
-                f"randomize.delay must be < the agent period (or integral_period) in substeps ({n_sub // slices}), "
-                f"got {self.randomization.delay}"
-            )
+        resolved = config.resolved
+        self.config = config
+        self.scenario = scenario = resolved.scenario
+        self.randomization = resolved.randomization
         self.num = num
-        self.agent_period = n_sub * dt
-        self.n_sub = n_sub
-        self.action_mode = action_mode
+        self.n_sub = resolved.n_sub
+        self._dt = scenario.params.dt
+        self.agent_period = self.n_sub * self._dt
+        self.max_steps = int(math.ceil(scenario.duration / self.agent_period - 1e-9))
+        self.action_mode = config.action_mode
         self.bound = {
-            "setpoint": bound,
-            "voltage": np.full(3, float(voltage_bound)),
-            "cartesian": np.full(3, float(cartesian_bound)),
-            "integral": np.full(3, float(cartesian_bound)),
-        }[action_mode]
-        self.cartesian_rate = float(cartesian_rate)
-        self.alpha = 1.0 if residual_smoothing == 0 else self.agent_period / (residual_smoothing + self.agent_period)
-        self.weights = _checked_weights(weights or RewardWeights())
-        self.privileged = privileged
+            "setpoint": resolved.setpoint_bound,
+            "voltage": np.full(3, float(config.voltage_bound)),
+            "cartesian": np.full(3, float(config.cartesian_bound)),
+            "integral": np.full(3, float(config.cartesian_bound)),
+        }[config.action_mode]
+        self.cartesian_rate = float(config.cartesian_rate)
+        smoothing = config.residual_smoothing
+        self.alpha = 1.0 if smoothing == 0 else self.agent_period / (smoothing + self.agent_period)
+        self.weights = resolved.weights
+        self.privileged = config.privileged
         self.safety = safety or Safety(margin=0.0, z_min=0.05)
-        self.obs_columns = observation_columns(observe, privileged)
-        full_dim = OBS_DIM + (PRIVILEGED_FIELD[1] if privileged else 0)
-        self._all_columns = len(self.obs_columns) == full_dim
-        self.with_context = any(name in OBSERVATION_SETS[observe] for name in CONTEXT_NAMES)
+        self.shadow = config.reward == "pd_relative"
+        self.integral_map = config.integral_map
+        self.integral_slices = resolved.integral_slices
+        self.integral_period = self.agent_period / self.integral_slices
+        self._init_observation(config)
+        self._allocate()
+        self.cfg = self._packed_cfg(float(config.integral_gain))
+        self.episodes: list[Episode | None] = [None] * num
+        self.clipped = np.zeros(num, dtype=np.int64)
+
+    def _init_observation(self, config: TaskConfig) -> None:
+        """The observation set's columns of the full observation and the context filters' state."""
+        num = self.num
+        self.observe = config.observe
+        self.obs_columns = observation_columns(config.observe, config.privileged)
+        self._full_dim = OBS_DIM + (PRIVILEGED_FIELD[1] if config.privileged else 0)
+        self._all_columns = len(self.obs_columns) == self._full_dim
+        self.with_context = any(name in OBSERVATION_SETS[config.observe] for name in CONTEXT_NAMES)
         self.obs_dim = len(self.obs_columns) + (6 if self.with_context else 0)
-        self.context_alpha = agent_period / (CONTEXT_TAU + agent_period)
+        self.context_alpha = config.agent_period / (CONTEXT_TAU + config.agent_period)
         self.error_trend = np.zeros((num, 3))
         self.error_roughness_sq = np.zeros((num, 3))
         self.last_error = np.zeros((num, 3))
-        self.observe = observe
-        self.max_steps = int(math.ceil(scenario.duration / self.agent_period - 1e-9))
-        self._dt = scenario.params.dt
-        self.shadow = reward == "pd_relative"
+
+    def _allocate(self) -> None:
+        """The packed rows of every system (and its PD shadow) and the per-episode arrays."""
+        num, scenario, slices = self.num, self.scenario, self.integral_slices
         rows = num * (2 if self.shadow else 1)
         n_gust = int(math.ceil(scenario.duration / GUST_DT)) + 2
         self.mem = np.zeros((rows, MEM_WIDTH))
@@ -296,38 +172,37 @@ class TaskBatch:
         self.prev_action = view["prev_action"][:num]
         self.gusts = np.zeros((rows, n_gust, 3))
         self.steps = np.zeros(num, dtype=np.int64)
-        self.full_obs = np.zeros((num, full_dim), dtype=np.float64)
+        self.full_obs = np.zeros((num, self._full_dim), dtype=np.float64)
         self.noise = np.zeros((num, self.max_steps + 1, 6))
-        self.integral_slices = slices
-        self.integral_period = self.agent_period / slices
         # camera noise of the integral loop's samples inside each agent period (slice 0 is the observation's)
         self.slice_noise = np.zeros((num, self.max_steps + 1, slices, 3) if slices > 1 else (num, 1, 1, 3))
         self.terms = np.zeros((num, len(TERM_NAMES)))
         self.reward = np.zeros(num)
+
+    def _packed_cfg(self, integral_gain: float) -> np.ndarray:
+        """The kernel's configuration vector (``CFG``, packed by name)."""
         w = self.weights
-        self.cfg = K.pack(
+        cfg = K.pack(
             CFG,
             CFG_WIDTH,
-            mode=MODE_CODES[action_mode],
+            mode=MODE_CODES[self.action_mode],
             alpha=self.alpha,
             period=self.agent_period,
-            n_sub=n_sub,
-            num=num,
+            n_sub=self.n_sub,
+            num=self.num,
             shadow=self.shadow,
             pos_noise=1.0,  # sensor noise is drawn pre-scaled per episode (see _draw_noise)
             vel_noise=1.0,
-            duration=scenario.duration,
-            privileged=privileged,
+            duration=self.scenario.duration,
+            privileged=self.privileged,
             bound=self.bound,
             weights=(w.tracking, w.error_scale, w.effort, w.rate, w.saturation, w.failure),
             cartesian_rate=self.cartesian_rate,
-            integral_gain=float(integral_gain),
-            integral_slices=slices,
+            integral_gain=integral_gain,
+            integral_slices=self.integral_slices,
         )
-        self.integral_map = integral_map
-        self.cfg[CFG["integral_log_range"]] = INTEGRAL_LOG_RANGE if integral_map == "log" else 0.0
-        self.episodes: list[Episode | None] = [None] * num
-        self.clipped = np.zeros(num, dtype=np.int64)
+        cfg[CFG["integral_log_range"]] = INTEGRAL_LOG_RANGE if self.integral_map == "log" else 0.0
+        return cfg
 
     # Reset ----------------------------------------------------------------------------------------
     def reset_one(self, i: int, rng: np.random.Generator, options: dict | None = None) -> None:
@@ -541,70 +416,55 @@ class TaskBatch:
         return info
 
 
-MAX_AGENT_PERIOD = 1.0  # [s]; also never longer than the episode
-
-
-def _integral_slices(integral_period: object, agent_period: float, n_sub: int, action_mode: str) -> int:
-    """Samples of the integral loop per agent period (1 when ``integral_period`` is None)."""
-    if integral_period is None:
-        return 1
-    if not _is_finite_number(integral_period) or integral_period <= 0:
-        raise ValueError(f"integral_period must be None or a number > 0 s, got {integral_period!r}")
-    if action_mode != "integral":  # the other modes have no integral loop (a registered formulation may carry it)
-        return 1
-    slices = round(agent_period / integral_period)
-    if slices < 1 or abs(slices * integral_period - agent_period) > 1e-9 * agent_period or n_sub % slices:
-        raise ValueError(
-            f"integral_period must divide agent_period ({agent_period:g} s) into whole substeps, "
-            f"got {integral_period!r}"
-        )
-    return slices
-
-
-def _is_finite_number(value: object) -> bool:
-    return (
-        isinstance(value, (int, float, np.integer, np.floating))
-        and not isinstance(value, bool)
-        and math.isfinite(value)
-    )
-
-
-def _checked_weights(weights: RewardWeights) -> RewardWeights:
-    """Every reward weight a finite number >= 0, the error scale > 0."""
-    for name in RewardWeights.__dataclass_fields__:
-        value = getattr(weights, name)
-        if not _is_finite_number(value) or value < 0 or (name == "error_scale" and value == 0):
-            rule = "> 0 m" if name == "error_scale" else ">= 0"
-            raise ValueError(f"reward_weights.{name} must be a finite number {rule}, got {value!r}")
-    return weights
-
-
 def task_from_env_kwargs(num: int, kwargs: dict) -> TaskBatch:
-    """A :class:`TaskBatch` from the env's keyword arguments (``reward_weights`` as a plain mapping).
+    """A :class:`TaskBatch` of ``num`` systems from the env's keyword arguments (``render_mode`` is
+    ignored): :meth:`TaskConfig.from_kwargs`, so an unknown one raises ``ValueError`` listing the valid ones.
 
-    Shared by the single env, the native vector env and the SB3 adapter, so all three accept exactly
-    the same arguments; an unknown one raises ``ValueError`` listing the valid ones.
+    Shared by the native vector env and the SB3 adapter (and the tools that build a task from a
+    config's ``env_kwargs``), so they accept exactly the single env's arguments.
     """
-    import inspect
+    kwargs = {k: v for k, v in kwargs.items() if k != "render_mode"}
+    return TaskBatch(TaskConfig.from_kwargs(kwargs), num)
 
-    kwargs = dict(kwargs)
-    kwargs.pop("render_mode", None)
-    weights = kwargs.pop("reward_weights", None)
-    valid = set(inspect.signature(TaskBatch.__init__).parameters) - {"self", "num", "weights", "safety"}
-    unknown = sorted(set(kwargs) - valid)
-    if unknown:
-        raise ValueError(f"unknown CPRD env argument(s) {unknown}; valid: {sorted(valid | {'reward_weights'})}")
+
+def _config_from(config: TaskConfig | Scenario | str, weights: RewardWeights | None, kwargs: dict) -> TaskConfig:
+    """The :class:`TaskConfig` of ``TaskBatch(config)`` or of its keyword form ``TaskBatch(scenario, **kwargs)``."""
+    if isinstance(config, TaskConfig):
+        if kwargs or weights is not None:
+            extra = sorted(kwargs) + (["weights"] if weights is not None else [])
+            raise TypeError(f"TaskBatch() takes a TaskConfig or the env's keyword arguments, not both (got {extra})")
+        return config
+    if "scenario" in kwargs and config != "default":
+        raise TypeError("TaskBatch() got multiple values for argument 'scenario'")
     if weights is not None:
-        if not isinstance(weights, dict):
-            raise ValueError(f"reward_weights must be a mapping of {sorted(RewardWeights.__dataclass_fields__)}")
-        fields = set(RewardWeights.__dataclass_fields__)
-        bad = sorted(set(weights) - fields)
-        if bad:
-            raise ValueError(f"unknown reward weight(s) {bad}; valid: {sorted(fields)}")
-        kwargs["weights"] = RewardWeights(**weights)
-    return TaskBatch(num=num, **kwargs)
+        if "reward_weights" in kwargs:
+            raise TypeError("TaskBatch() takes weights or reward_weights, not both")
+        kwargs = {**kwargs, "reward_weights": dataclasses.asdict(weights)}
+    return TaskConfig(**{"scenario": config, **kwargs})
 
 
 def termination_reason(status: int) -> str:
     """Name of a kernel status code ("" while the episode runs)."""
     return K.STATUS_NAMES.get(int(status), f"status_{status}")
+
+
+__all__ = [
+    "ACTION_MODES",
+    "CONTEXT_FIELDS",
+    "CONTEXT_NAMES",
+    "CONTEXT_TAU",
+    "INTEGRAL_MAPS",
+    "MAX_AGENT_PERIOD",
+    "OBSERVATION_SETS",
+    "OBS_DIM",
+    "OBS_FIELDS",
+    "PRIVILEGED_FIELD",
+    "REWARD_MODES",
+    "TERM_NAMES",
+    "RewardWeights",
+    "TaskBatch",
+    "TaskConfig",
+    "observation_columns",
+    "task_from_env_kwargs",
+    "termination_reason",
+]

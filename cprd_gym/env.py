@@ -8,9 +8,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .core import task_from_env_kwargs
+from .core import TaskBatch
 from .kernel import AUX, OBS_CLIP, S_STEP, STATE
 from .scenarios import Scenario
+from .task_config import TaskConfig
 
 
 class CPRDEnv(gym.Env):
@@ -123,9 +124,8 @@ class CPRDEnv(gym.Env):
     setpoint_bound=None, voltage_bound=5.0, residual_smoothing=0.03, cartesian_bound=1.0,
     cartesian_rate=0.3, integral_gain=10.0, integral_map="linear", integral_period=None, reward="tracking",
     reward_weights=None, privileged=False, feedforward=None, randomize=None, observe="full",
-    render_mode=None)``; see
-    :class:`cprd_gym.core.TaskBatch` for their meaning (``feedforward=True`` turns the inner loop into
-    PD + u^o).
+    render_mode=None)``; see :class:`cprd_gym.task_config.TaskConfig` for their meaning
+    (``feedforward=True`` turns the inner loop into PD + u^o).
 
     ``randomize=True`` (or a mapping of :class:`cprd_gym.scenarios.Randomization` fields) draws, at
     every reset and from ``np_random``, on top of the scenario's own spreads: carrier mass (+-20 %),
@@ -165,30 +165,10 @@ class CPRDEnv(gym.Env):
         observe: str = "full",
         render_mode: str | None = None,
     ) -> None:
+        arguments = locals()  # the parameters above are TaskConfig's fields (tests/test_layout.py keeps them equal)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None, got {render_mode!r}")
-        self.task = task_from_env_kwargs(
-            1,
-            {
-                "scenario": scenario,
-                "agent_period": agent_period,
-                "action_mode": action_mode,
-                "setpoint_bound": setpoint_bound,
-                "voltage_bound": voltage_bound,
-                "residual_smoothing": residual_smoothing,
-                "cartesian_bound": cartesian_bound,
-                "cartesian_rate": cartesian_rate,
-                "integral_gain": integral_gain,
-                "integral_map": integral_map,
-                "integral_period": integral_period,
-                "reward": reward,
-                "reward_weights": reward_weights,
-                "privileged": privileged,
-                "feedforward": feedforward,
-                "randomize": randomize,
-                "observe": observe,
-            },
-        )
+        self.task = TaskBatch(TaskConfig(**{name: arguments[name] for name in TaskConfig.names()}), 1)
         self.agent_period = self.task.agent_period
         self.render_mode = render_mode
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)

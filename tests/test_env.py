@@ -308,6 +308,54 @@ def test_task_batch_rows_are_independent():
     assert not np.array_equal(batch.states[0], batch.states[1])
 
 
+def test_task_config_is_one_frozen_record_that_validates_itself():
+    import dataclasses
+
+    from cprd_gym.task_config import TaskConfig
+
+    config = TaskConfig(scenario="paper1", action_mode="integral", agent_period=0.05, integral_period=0.01)
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        config.agent_period = 0.02
+    assert (config.resolved.n_sub, config.resolved.integral_slices) == (500, 5)
+    assert dataclasses.replace(config, integral_period=None).resolved.integral_slices == 1
+    with pytest.raises(ValueError, match="multiple of dt"):
+        TaskConfig(agent_period=0.01005)  # no TaskBatch needed
+    with pytest.raises(ValueError, match="observe must be one of"):
+        TaskConfig(observe="everything")
+    valid = sorted(TaskConfig.names())
+    with pytest.raises(ValueError) as err:
+        TaskConfig.from_kwargs({"agent_perod": 0.02})
+    assert str(err.value) == f"unknown CPRD env argument(s) ['agent_perod']; valid: {valid}"
+    assert TaskConfig.from_kwargs({"agent_period": 0.02}) == TaskConfig(agent_period=0.02)
+
+
+def test_task_batch_from_a_config_is_the_keyword_form():
+    from cprd_gym.task_config import TaskConfig
+
+    kwargs = {"action_mode": "integral", "agent_period": 0.05, "integral_period": 0.01, "observe": "errors_context"}
+    a = TaskBatch(TaskConfig(scenario="paper1", **kwargs), 2)
+    b = TaskBatch("paper1", num=2, **kwargs)
+    np.testing.assert_array_equal(a.cfg, b.cfg)
+    for task in (a, b):
+        for i in range(2):
+            task.reset_one(i, np.random.default_rng(i))
+    for action in np.random.default_rng(0).uniform(-1, 1, (5, 2, 3)):
+        ra, rb = a.step(action)[0].copy(), b.step(action)[0].copy()
+        np.testing.assert_array_equal(ra, rb)
+        np.testing.assert_array_equal(a.obs, b.obs)
+    with pytest.raises(TypeError, match="not both"):
+        TaskBatch(TaskConfig(), 1, agent_period=0.02)
+
+
+def test_saved_task_records_take_their_defaults_from_the_task_config():
+    from agents.persist import TASK_KEYS, task_record
+    from cprd_gym.task_config import TaskConfig
+
+    defaults = TaskConfig.defaults()
+    assert task_record({})["env_kwargs"] == {k: defaults[k] for k in TASK_KEYS}
+    assert task_record({"agent_period": 0.05}, algo="sac")["env_kwargs"]["agent_period"] == 0.05
+
+
 def test_paper_scenarios_use_the_paper_settings():
     for env_id, frame in (("CPRD-Paper1-v0", "coupled"), ("CPRD-Paper2-v0", "uncoupled")):
         env = gym.make(env_id)

@@ -1,9 +1,12 @@
 """The house rules the sources keep: packed layouts read by name, short functions, a kernel that
-numba's cache cannot hold stale, and an observation table that matches its declaration."""
+numba's cache cannot hold stale, an observation table that matches its declaration,
+and env arguments declared once (TaskConfig)."""
 
 from __future__ import annotations
 
 import ast
+import dataclasses
+import inspect
 import re
 from pathlib import Path
 
@@ -11,6 +14,7 @@ import pytest
 
 from cprd_gym import kernel as K
 from cprd_gym.env import CPRDEnv
+from cprd_gym.task_config import TaskConfig
 
 PACKAGE = Path(K.__file__).parent
 # Arrays whose columns are a packed layout (one system's row, or a batch with the system first).
@@ -18,7 +22,7 @@ PACKED_NAMES = {"state", "states", "plant", "plants", "ctrl", "ctrls", "aux", "c
 SCANNED = ("kernel.py", "core.py", "env.py", "vector.py", "sb3.py")
 MAX_FUNCTION_LINES = 100
 # Functions still longer than that, with who shortens them (remove an entry once it is short).
-LONG_FUNCTIONS_PENDING = {("core.py", "__init__")}  # TaskBatch.__init__: its validation moves out in issue 11
+LONG_FUNCTIONS_PENDING: set[tuple[str, str]] = set()
 
 
 def _name(node: ast.expr) -> str | None:
@@ -183,3 +187,29 @@ def test_observation_offsets_follow_the_declared_order():
     offsets = [K.OBS[name] if isinstance(K.OBS[name], int) else K.OBS[name].start for name, *_ in K.OBS_FIELDS]
     assert offsets == sorted(offsets) and offsets[0] == K.O_POS_ERROR == 0
     assert (K.O_RESIDUAL, K.O_PHASE, K.O_WIND) == (30, 33, K.OBS_DIM)
+
+
+def test_the_env_signature_is_the_task_config():
+    """CPRDEnv keeps an explicit signature (positional use, TypeError on an unknown name, help());
+    it must list exactly TaskConfig's fields, in order and with their defaults, then render_mode."""
+    params = list(inspect.signature(CPRDEnv.__init__).parameters.values())[1:]
+    assert [(p.name, p.default) for p in params] == [
+        *((f.name, f.default) for f in dataclasses.fields(TaskConfig)),
+        ("render_mode", None),
+    ]
+    assert all(p.kind is inspect.Parameter.POSITIONAL_OR_KEYWORD for p in params)
+
+
+def _docstring_arguments() -> dict[str, object]:
+    """name -> default of the ``gymnasium.make(...)`` call in the CPRDEnv docstring's Arguments section."""
+    section = CPRDEnv.__doc__.split("## Arguments")[1].split("##")[0]
+    call = re.search(r"``(gymnasium\.make\(.*?\))``", section, re.S).group(1)
+    keywords = ast.parse(call, mode="eval").body.keywords
+    return {k.arg: ast.literal_eval(k.value) for k in keywords}
+
+
+def test_the_env_docstring_lists_the_task_config_with_its_defaults():
+    documented = _docstring_arguments()
+    assert list(documented) == [*TaskConfig.names(), "render_mode"]
+    expected = {**TaskConfig.defaults(), "scenario": ..., "render_mode": None}  # the id sets the scenario
+    assert documented == expected
