@@ -1,7 +1,8 @@
 """Everything the project writes, written so that a kill at any moment loses nothing already saved.
 
 * :func:`atomic_write`, :func:`atomic_pickle`, :func:`atomic_path`: a hidden temporary file in the
-  target's folder (``.NAME.tmp-XXXXXXXX.SUFFIX``), flushed to disk, then renamed over the target.
+  target's folder (``.NAME.tmp-XXXXXXXX.SUFFIX``), flushed to disk, then renamed over the target
+  (:mod:`cprd_gym.atomic`, re-exported here, so that the env package needs nothing of ``agents``).
 * :func:`save_unit`: a model, its replay buffer and its VecNormalize statistics as one unit with a
   manifest (size, sha256 and step count of every part). All parts are first written to temporary
   files; a journal listing the renames is the commit point; :func:`recover` finishes a commit that a
@@ -18,13 +19,12 @@ import hashlib
 import json
 import os
 import pickle
-import re
-import secrets
 import time
 import zipfile
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
+
+from cprd_gym.atomic import atomic_path, atomic_write, fsync_dir, fsync_file, is_temp, temp_name
 
 TASK_MEMBER = "cprd_task.json"
 TASK_FORMAT = 1
@@ -44,7 +44,6 @@ TASK_KEYS = (
     "residual_smoothing",
     "feedforward",
 )
-_TEMP_RE = re.compile(r"^\..+\.tmp-[0-9a-f]{8}(\.[^.]*)?$")
 _JOURNAL_SUFFIX = ".commit.json"
 
 
@@ -52,60 +51,10 @@ class UnitError(ValueError):
     """A saved unit (model, buffer, statistics) is missing a part or does not match its manifest."""
 
 
-# Atomic single files ------------------------------------------------------------------------------
-def _temp_name(path: Path) -> Path:
-    return path.parent / f".{path.stem}.tmp-{secrets.token_hex(4)}{path.suffix}"
-
-
-def _fsync_dir(folder: Path) -> None:
-    with contextlib.suppress(OSError):  # not every file system lets a folder be opened
-        fd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-
-
-def _fsync_file(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-@contextlib.contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
-    """A temporary path beside ``path`` (same suffix) for a writer that wants a file name
-    (``model.save``, ``fig.savefig``); renamed over ``path`` when the block ends without an error,
-    removed when it raises."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _temp_name(path)
-    try:
-        yield tmp
-        _fsync_file(tmp)
-        os.replace(tmp, path)
-        _fsync_dir(path.parent)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-
-
-def atomic_write(path: str | Path, data: str | bytes) -> None:
-    """Write ``data`` (text is UTF-8 encoded) to ``path`` atomically."""
-    with atomic_path(path) as tmp:
-        tmp.write_bytes(data.encode() if isinstance(data, str) else data)
-
-
+# Atomic single files (cprd_gym.atomic, the lowest layer's copy, re-exported here) -----------------
 def atomic_pickle(obj: Any, path: str | Path) -> None:
     with atomic_path(path) as tmp, open(tmp, "wb") as f:
         pickle.dump(obj, f)
-
-
-def is_temp(path: Path) -> bool:
-    """True for a hidden temporary file made by this module."""
-    return bool(_TEMP_RE.match(path.name))
 
 
 def clean_stale_temps(folder: str | Path, min_age: float = 0.0) -> list[Path]:
@@ -238,7 +187,7 @@ def save_unit(
     staged: list[tuple[Path, Path]] = []  # (temporary, final)
     try:
         model_final = stem.with_suffix(".zip")
-        tmp = _temp_name(model_final)
+        tmp = temp_name(model_final)
         staged.append((tmp, model_final))
         model.save(tmp)
         normalized = isinstance(model.get_env(), VecNormalize)
@@ -248,25 +197,25 @@ def save_unit(
         buffer = getattr(model, "replay_buffer", None)
         if replay_buffer and buffer is not None:
             final = folder / f"{stem.name}_replay_buffer.pkl"
-            tmp = _temp_name(final)
+            tmp = temp_name(final)
             staged.append((tmp, final))
             model.save_replay_buffer(tmp)
             parts["replay_buffer"] = _describe(tmp, final, steps, transitions=int(buffer.size()))
         env = model.get_env()
         if vecnormalize and isinstance(env, VecNormalize):
             final = folder / "vecnormalize.pkl"
-            tmp = _temp_name(final)
+            tmp = temp_name(final)
             staged.append((tmp, final))
             with open(tmp, "wb") as f:
                 pickle.dump(env, f)
             parts["vecnormalize"] = _describe(tmp, final, steps)
         manifest = {"format": 1, "num_timesteps": steps, "parts": parts}
         final = manifest_path(model_final)
-        tmp = _temp_name(final)
+        tmp = temp_name(final)
         staged.append((tmp, final))
         tmp.write_text(json.dumps(manifest, indent=1))
         for tmp, _ in staged:
-            _fsync_file(tmp)
+            fsync_file(tmp)
         journal = {"renames": [[t.name, f.name] for t, f in staged]}
         atomic_write(folder / f".{stem.name}{_JOURNAL_SUFFIX}", json.dumps(journal))  # the commit point
     except BaseException:
@@ -290,7 +239,7 @@ def recover(folder: str | Path) -> None:
         for tmp, final in renames:
             with contextlib.suppress(FileNotFoundError):
                 os.replace(folder / tmp, folder / final)
-        _fsync_dir(folder)
+        fsync_dir(folder)
         with contextlib.suppress(FileNotFoundError):
             journal.unlink()
 
@@ -346,6 +295,7 @@ __all__ = [
     "atomic_pickle",
     "atomic_write",
     "clean_stale_temps",
+    "is_temp",
     "read_task",
     "read_task_record",
     "recover",

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_write
 from .dynamics import load_force, load_torque, segment_tensions
 from .kinematics import jacobian, jacobian_dot_p_dot
 from .paper import metrics, run_example
@@ -199,15 +200,9 @@ def plot_elastic(out: Path, rows: list[dict]) -> Path:
     ax.legend(fontsize=8)
     fig.tight_layout()
     path = out / "elastic.png"
-    _atomic_bytes(path, _png(fig))
+    atomic_write(path, _png(fig))
     plt.close(fig)
     return path
-
-
-def _atomic_bytes(path: Path, data: bytes) -> None:
-    from agents.persist import atomic_write  # imported here: the physics package does not need agents
-
-    atomic_write(path, data)
 
 
 def _png(fig) -> bytes:
@@ -255,7 +250,7 @@ def plot_maps(out: Path, xs, ys, maps, params: CPRDParams, heights=HEIGHTS) -> l
     fig.suptitle(f"CPR-D workspace maps (carrier {params.carrier_mass:g} kg, u_max = {params.u_max:g} V; black: limit)")
     fig.tight_layout()
     path = out / "workspace_maps.png"
-    _atomic_bytes(path, _png(fig))
+    atomic_write(path, _png(fig))
     plt.close(fig)
     return [path]
 
@@ -273,7 +268,7 @@ def plot_sensitivity(out: Path, results: dict[str, list[dict]]) -> Path:
     fig.suptitle("Sensitivity of Example 1 (one parameter at a time, others at the paper's values)")
     fig.tight_layout()
     path = out / "sensitivity.png"
-    _atomic_bytes(path, _png(fig))
+    atomic_write(path, _png(fig))
     plt.close(fig)
     return path
 
@@ -300,7 +295,7 @@ def main(argv: list[str] | None = None) -> None:
         + "\n## Example 1 with elastic ropes\n\n"
         + elastic_table(elastic)
     )
-    _atomic_bytes(args.out / "analysis.md", text.encode())
+    atomic_write(args.out / "analysis.md", text.encode())
     print(text)
     print(f"wrote {args.out}/analysis.md, workspace_maps.png, sensitivity.png, elastic.png")
 

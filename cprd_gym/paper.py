@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import atomic_path, atomic_write
 from .disturbances import Disturbance
 from .params import CPRDParams
 from .simulator import ControllerConfig, simulate
@@ -80,9 +81,7 @@ def markdown_table(results: dict[int, dict]) -> str:
 
 
 def _save(fig, path: Path) -> None:
-    """Write a figure atomically (:func:`agents.persist.atomic_path`)."""
-    from agents.persist import atomic_path
-
+    """Write a figure atomically (:func:`cprd_gym.atomic.atomic_path`)."""
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110)
 
@@ -186,8 +185,6 @@ def main(argv: list[str] | None = None) -> None:
     files = make_figures(args.out, logs, CPRDParams())
     table = markdown_table(results)
     md = args.out / "examples.md"
-    from agents.persist import atomic_write
-
     atomic_write(md, table)
     print(table)
     for f in [*files, md]:

@@ -1,6 +1,6 @@
 """The house rules the sources keep: packed layouts read by name, short functions, a kernel that
-numba's cache cannot hold stale, an observation table that matches its declaration,
-and env arguments declared once (TaskConfig)."""
+numba's cache cannot hold stale, an observation table that matches its declaration, env arguments
+declared once (TaskConfig), and an env package that imports nothing from ``agents``."""
 
 from __future__ import annotations
 
@@ -187,6 +187,56 @@ def test_observation_offsets_follow_the_declared_order():
     offsets = [K.OBS[name] if isinstance(K.OBS[name], int) else K.OBS[name].start for name, *_ in K.OBS_FIELDS]
     assert offsets == sorted(offsets) and offsets[0] == K.O_POS_ERROR == 0
     assert (K.O_RESIDUAL, K.O_PHASE, K.O_WIND) == (30, 33, K.OBS_DIM)
+
+
+def upward_imports(source: str, package: str = "agents") -> list[str]:
+    """Imports of ``package`` (or a module in it) anywhere in ``source``, function-level ones and
+    ``importlib.import_module("...")`` / ``__import__("...")`` with a literal name included."""
+
+    def ours(name: str | None) -> bool:
+        return name is not None and (name == package or name.startswith(package + "."))
+
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import) and any(ours(a.name) for a in node.names):
+            found.append(f"line {node.lineno}: {ast.unparse(node)}")
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and ours(node.module):
+            found.append(f"line {node.lineno}: {ast.unparse(node)}")
+        elif isinstance(node, ast.Call) and _name(node.func) in ("import_module", "__import__") and node.args:
+            first = node.args[0]
+            if isinstance(first, ast.Constant) and isinstance(first.value, str) and ours(first.value):
+                found.append(f"line {node.lineno}: {ast.unparse(node)}")
+    return found
+
+
+def test_the_env_package_imports_nothing_from_agents():
+    """cprd_gym is the lowest layer: agents builds on it, never the other way round."""
+    found = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        hits = upward_imports(path.read_text())
+        if hits:
+            found[str(path.relative_to(PACKAGE))] = hits
+    assert found == {}
+
+
+def test_the_atomic_writers_live_in_the_env_package_and_agents_reexports_them():
+    from agents import persist
+    from cprd_gym import atomic
+
+    assert persist.atomic_write is atomic.atomic_write and persist.atomic_path is atomic.atomic_path
+    assert persist.is_temp is atomic.is_temp
+
+
+def test_the_upward_import_scan_catches_every_form():
+    bad = (
+        "import agents\nimport agents.persist as p\nfrom agents import persist\n"
+        "from agents.persist import atomic_write\n"
+        "def f():\n    from agents.persist import atomic_path\n"
+        "importlib.import_module('agents.persist')\n__import__('agents')\n"
+    )
+    good = "import agentsx\nfrom .atomic import atomic_write\nfrom cprd_gym.agents_like import x\nimport_module(name)\n"
+    assert len(upward_imports(bad)) == 7
+    assert upward_imports(good) == []
 
 
 def test_the_env_signature_is_the_task_config():
