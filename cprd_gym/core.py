@@ -123,7 +123,7 @@ class TaskBatch:
         self.max_steps = int(math.ceil(scenario.duration / self.agent_period - 1e-9))
         self.action_mode = config.action_mode
         self.bound = {
-            "setpoint": resolved.setpoint_bound,
+            "setpoint": resolved.setpoint_bound.copy(),
             "voltage": np.full(3, float(config.voltage_bound)),
             "cartesian": np.full(3, float(config.cartesian_bound)),
             "integral": np.full(3, float(config.cartesian_bound)),

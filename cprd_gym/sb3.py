@@ -43,7 +43,8 @@ class CPRDSB3VecEnv(OneProcessVecEnv):
     ``terminal_observation`` and ``TimeLimit.truncated`` in the infos). Wrap it in ``VecMonitor`` for
     episode statistics.
 
-    :param env_id: a registered CPR-D id (its registered kwargs are used, then ``kwargs``).
+    :param env_id: a registered CPR-D id (its registered kwargs are used, then ``kwargs``: the fields of
+        :class:`~cprd_gym.task_config.TaskConfig`).
     :param n_envs: number of systems.
     :param seed: sub-env i is seeded with seed + i.
     :param fixed_episodes: re-seed on every ``reset()``, so that each evaluation replays the same

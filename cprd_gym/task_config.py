@@ -284,6 +284,7 @@ def _setpoint_bounds(setpoint_bound: object, scenario: Scenario) -> np.ndarray:
     bound = np.broadcast_to(raw.astype(np.float64), 3).copy()
     if not np.all(np.isfinite(bound)) or np.any(bound <= 0):
         raise ValueError(f"setpoint_bound must be > 0 rad, got {setpoint_bound!r}")
+    bound.setflags(write=False)  # part of a frozen record
     return bound
 
 

@@ -23,7 +23,8 @@ class CPRDVectorEnv(VectorEnv):
 
     :param num_envs: number of systems.
     :param max_episode_steps: truncation limit (at most, and by default, the scenario's duration).
-    :param kwargs: the arguments of :class:`~cprd_gym.env.CPRDEnv`.
+    :param kwargs: the arguments of :class:`~cprd_gym.env.CPRDEnv` (the fields of
+        :class:`~cprd_gym.task_config.TaskConfig`; ``render_mode`` is ignored).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
