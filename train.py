@@ -29,7 +29,9 @@ import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
-RUN_KEYS = {"n_timesteps", "n_envs", "env_kwargs", "normalize", "eval_freq", "eval_episodes", "checkpoint_freq"}
+RUN_KEYS = {
+    "n_timesteps", "n_envs", "env_kwargs", "normalize", "eval_freq", "eval_episodes", "checkpoint_freq", "best_by"
+}  # fmt: skip
 MODEL_KEYS = {"zero_init_policy", "initial_log_std"}  # handled by agents.algos.make_model
 DEVICE_RE = re.compile(r"^(cpu|auto|mps|cuda(:\d+)?)$")
 EVAL_SEED_OFFSET = 500_000
@@ -139,6 +141,10 @@ def resolve_config(args: argparse.Namespace, env_id: str) -> tuple[dict[str, Any
     from cprd_gym.mixture import MIXTURES
 
     members = MIXTURES.get(env_id, (env_id,))
+    if config.get("best_by") == "members" and env_id not in MIXTURES:
+        raise ValueError(f"config key best_by: 'members' needs a training mixture ({sorted(MIXTURES)}), not {env_id}")
+    if config.get("best_by") == "members" and config.get("eval_episodes", 4) < len(members):
+        raise ValueError(f"config key eval_episodes must be >= {len(members)} (one per member) with best_by: members")
     if config["n_envs"] < len(members):
         raise ValueError(
             f"--n-envs must be >= {len(members)} for {env_id} (one system per member), got {config['n_envs']}"
@@ -222,6 +228,7 @@ def make_callbacks(run_dir: Path, config: dict, eval_env, progress: bool, task: 
             eval_freq=max(1, int(config.get("eval_freq", 10_000)) // config["n_envs"]),
             best_model_save_path=None,  # SB3 would write best_model.zip in place; SaveBest writes it as a unit
             callback_on_new_best=SaveBest(run_dir / "best" / "best_model", task, stop),
+            best_by=config.get("best_by", "return"),
             log_path=str(run_dir / "eval"),
             deterministic=True,
             verbose=0,

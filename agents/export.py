@@ -28,8 +28,9 @@ from .persist import atomic_write
 
 ACTION_MEANING = {
     "integral": "per axis, gain k [1/s] of an integral loop on the measured Cartesian error: d(dp)/dt = -k e, "
-    "|dp| <= bound [m]; the PD's motor reference gets J_d(p_ref) dp; k = integral_gain * max(a, 0) (integral_map "
-    "linear) or integral_gain * exp(integral_log_range * (a - 1)) (integral_map log); the loop samples the camera "
+    "|dp| <= bound [m]; the PD's motor reference gets J_d(p_ref) dp; k = integral_gain * "
+    "max(a - integral_dead_zone, 0) / (1 - integral_dead_zone) (integral_map linear) or "
+    "integral_gain * exp(integral_log_range * (a - 1)) (integral_map log); the loop samples the camera "
     "every integral_period [s] under the gain chosen at the agent period's start",
     "cartesian": "per axis, rate of the Cartesian reference offset dp: d(dp)/dt = a * cartesian_rate [m/s], "
     "|dp| <= bound [m]; the PD's motor reference gets J_d(p_ref) dp",
@@ -98,6 +99,7 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
             "integral_map": task.integral_map,
             "integral_log_range": float(task.cfg[CFG["integral_log_range"]]),
             "integral_period": task.integral_period if task.action_mode == "integral" else None,
+            "integral_dead_zone": float(task.cfg[CFG["integral_dead_zone"]]),
             "alpha": task.alpha,
         },
         "agent_period": task.agent_period,

@@ -41,6 +41,7 @@ TASK_KEYS = (
     "integral_gain",
     "integral_map",
     "integral_period",
+    "integral_dead_zone",
     "residual_smoothing",
     "feedforward",
 )

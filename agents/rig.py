@@ -44,6 +44,7 @@ class RigSpec:
     :param integral_log_range: 0 for the linear gain map k = integral_gain max(a, 0); > 0 for the log map
         k = integral_gain exp(integral_log_range (a - 1)).
     :param alpha: filter coefficient of ``setpoint`` / ``voltage`` modes (1 = no filter).
+    :param integral_dead_zone: the linear map's exact-zero region: k = integral_gain max(a - dz, 0) / (1 - dz).
     :param integral_period: sampling period of the ``integral`` mode's loop [s] (0: the agent period);
         with a shorter one the loop also integrates at the camera samples inside each agent period
         (:meth:`ResidualLoop.integrate`).
@@ -61,6 +62,7 @@ class RigSpec:
     extra: dict = field(default_factory=dict)
     integral_log_range: float = 0.0
     integral_period: float = 0.0
+    integral_dead_zone: float = 0.0
 
     @property
     def ramp_period(self) -> float:
@@ -104,6 +106,7 @@ class RigSpec:
             extra=meta,
             integral_log_range=float(action.get("integral_log_range", 0.0)),
             integral_period=float(action.get("integral_period") or 0.0),
+            integral_dead_zone=float(action.get("integral_dead_zone", 0.0)),
         )
 
     @classmethod
@@ -280,7 +283,8 @@ class ResidualLoop:
             if spec.integral_log_range > 0:
                 self._gain = spec.integral_gain * np.exp(spec.integral_log_range * (a - 1.0))
             else:
-                self._gain = spec.integral_gain * np.maximum(a, 0.0)
+                dead = spec.integral_dead_zone
+                self._gain = spec.integral_gain * np.maximum(a - dead, 0.0) / (1.0 - dead)
             new = np.clip(self.residual - self._gain * error * spec.ramp_period / spec.bound, -1.0, 1.0)
         elif spec.action_mode in ("setpoint", "voltage"):
             new = self.residual + spec.alpha * (a - self.residual)

@@ -151,6 +151,7 @@ _add("normalize", BOOL)
 _add("eval_freq", integer(1))
 _add("eval_episodes", integer(1, 1000))
 _add("checkpoint_freq", integer(1))
+_add("best_by", choice("return", "members"))
 _add("zero_init_policy", BOOL)
 _add("initial_log_std", real(-20.0, 2.0), ("sac", "tqc"))
 # arguments every algorithm takes

@@ -21,6 +21,7 @@ default:
     observe: errors_context
     agent_period: 0.05
     integral_period: 0.01
+    integral_dead_zone: 0.2
     feedforward: true
     reward: pd_relative
     reward_weights:

@@ -150,6 +150,10 @@ class TaskBatch:
         (k = integral_gain * max(a, 0), above) or ``"log"`` (k = integral_gain * exp(3.0 (a - 1)), from
         integral_gain / 400 at a = -1 through integral_gain / 20 at a = 0 to integral_gain at a = 1:
         no dead zone, so every action moves the gain, and relative steps of the gain are equally cheap).
+    :param integral_dead_zone: with the ``"linear"`` map, the action up to which the gain is exactly 0:
+        k = integral_gain * max(a - integral_dead_zone, 0) / (1 - integral_dead_zone), in [0, 1). A
+        wide exact-zero region makes "no integral action" a range of outputs rather than a point, so a
+        policy need not hit 0 precisely to leave a scenario where integral action hurts alone.
     :param integral_period: sampling period of the ``integral`` mode's loop [s]; None: the agent
         period. With a shorter one the agent still chooses the gain once per agent period, and the
         loop integrates the camera error sampled every ``integral_period`` under that gain (each
@@ -182,6 +186,7 @@ class TaskBatch:
         integral_gain: float = 10.0,
         integral_map: str = "linear",
         integral_period: float | None = None,
+        integral_dead_zone: float = 0.0,
         reward: str = "tracking",
         weights: RewardWeights | None = None,
         privileged: bool = False,
@@ -230,6 +235,10 @@ class TaskBatch:
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {action_mode!r}")
         slices = _integral_slices(integral_period, agent_period, n_sub, action_mode)
+        if not (_is_finite_number(integral_dead_zone) and 0.0 <= integral_dead_zone < 1.0):
+            raise ValueError(f"integral_dead_zone must be a number in [0, 1), got {integral_dead_zone!r}")
+        if integral_dead_zone > 0 and integral_map != "linear":
+            raise ValueError(f"integral_dead_zone needs integral_map='linear' got {integral_map!r}")
         if reward not in REWARD_MODES:
             raise ValueError(f"reward must be one of {REWARD_MODES}, got {reward!r}")
         raw = np.asarray(scenario.setpoint_bound if setpoint_bound is None else setpoint_bound)
@@ -323,6 +332,7 @@ class TaskBatch:
             cartesian_rate=self.cartesian_rate,
             integral_gain=float(integral_gain),
             integral_slices=slices,
+            integral_dead_zone=float(integral_dead_zone),
         )
         self.integral_map = integral_map
         self.cfg[CFG["integral_log_range"]] = INTEGRAL_LOG_RANGE if integral_map == "log" else 0.0

@@ -37,6 +37,7 @@ class CPRDEnv(gym.Env):
     |---|---|---|---|
     | ``cartesian`` (default) | rate of an offset dp of p^o, a * 0.3 m/s | J_model(p^o) dp added to theta^o | 1 m |
     | ``integral`` | gain of an integral loop on the camera error, d(dp)/dt = -10/s max(a, 0) e | as cartesian | 1 m |
+    | ``integral``, dead zone dz | that gain as 10/s max(a - dz, 0) / (1 - dz): 0 for a <= dz | as cartesian | 1 m |
     | ``integral``, map ``log`` | that gain as 10/s exp(3.0 (a - 1)): 0.025-10 /s | as cartesian | 1 m |
     | ``setpoint`` | motor-angle residual / bound (30 ms filter) | added to theta^o | ``setpoint_bound`` |
     | ``voltage`` | voltage residual / bound (30 ms filter) | added to u before saturation | 5 V |
@@ -121,7 +122,8 @@ class CPRDEnv(gym.Env):
     ## Arguments
     ``gymnasium.make("cprd_gym:CPRD-v0", scenario=..., agent_period=0.01, action_mode="cartesian",
     setpoint_bound=None, voltage_bound=5.0, residual_smoothing=0.03, cartesian_bound=1.0,
-    cartesian_rate=0.3, integral_gain=10.0, integral_map="linear", integral_period=None, reward="tracking",
+    cartesian_rate=0.3, integral_gain=10.0, integral_map="linear", integral_period=None,
+    integral_dead_zone=0.0, reward="tracking",
     reward_weights=None, privileged=False, feedforward=None, randomize=None, observe="full",
     render_mode=None)``; see
     :class:`cprd_gym.core.TaskBatch` for their meaning (``feedforward=True`` turns the inner loop into
@@ -138,7 +140,7 @@ class CPRDEnv(gym.Env):
     * v0: initial release (rigid ropes, the paper's model; ``CPRD-Elastic-v0`` with elastic ropes).
       Additions that leave every existing id's default episodes bit-identical (``tests/test_golden.py``):
       ``integral_map``, ``integral_period`` (the integral loop samples the camera faster than the agent
-      decides), the ``errors_sat`` / ``errors_context`` observation sets, the training mixture
+      decides), ``integral_dead_zone``, the ``errors_sat`` / ``errors_context`` observation sets, the training mixture
       ``CPRD-Mix-v0`` and the ``-Gain`` task ids (``cprd_gym.tasks``); the failure penalty is charged once.
     """
 
@@ -157,6 +159,7 @@ class CPRDEnv(gym.Env):
         integral_gain: float = 10.0,
         integral_map: str = "linear",
         integral_period: float | None = None,
+        integral_dead_zone: float = 0.0,
         reward: str = "tracking",
         reward_weights: dict[str, float] | None = None,
         privileged: bool = False,
@@ -181,6 +184,7 @@ class CPRDEnv(gym.Env):
                 "integral_gain": integral_gain,
                 "integral_map": integral_map,
                 "integral_period": integral_period,
+                "integral_dead_zone": integral_dead_zone,
                 "reward": reward,
                 "reward_weights": reward_weights,
                 "privileged": privileged,

@@ -395,6 +395,23 @@ def test_integral_period_bad_values(kwargs, message):
         gym.make("CPRD-v0", **kwargs)
 
 
+def test_integral_dead_zone_is_an_exact_zero_then_the_linear_gain():
+    zero = _integral_rollout("CPRD-v0", INTEGRAL_TASK, [np.zeros(3)] * 10)
+    dead = {**INTEGRAL_TASK, "integral_dead_zone": 0.2}
+    inside = _integral_rollout("CPRD-v0", dead, [np.array([0.2, -1.0, 0.1])] * 10)  # (rewards differ by effort)
+    assert all(np.array_equal(x[0], y[0]) and np.array_equal(x[2], y[2]) for x, y in zip(zero, inside, strict=True))
+    above = _integral_rollout("CPRD-v0", dead, [np.full(3, 0.6)] * 10)  # k = 10 (0.6 - 0.2) / 0.8 = 5 /s
+    linear = _integral_rollout("CPRD-v0", INTEGRAL_TASK, [np.full(3, 0.5)] * 10)
+    for x, y in zip(above, linear, strict=True):
+        np.testing.assert_allclose(x[2], y[2], rtol=1e-9, atol=1e-15)
+    assert np.abs(above[-1][2]).max() > 1e-6
+    for bad in (1.0, -0.1, float("nan")):
+        with pytest.raises(ValueError, match=r"integral_dead_zone must be a number in \[0, 1\)"):
+            gym.make("CPRD-v0", **{**INTEGRAL_TASK, "integral_dead_zone": bad})
+    with pytest.raises(ValueError, match="integral_dead_zone needs integral_map='linear'"):
+        gym.make("CPRD-v0", **{**INTEGRAL_TASK, "integral_dead_zone": 0.2, "integral_map": "log"})
+
+
 def test_integral_period_is_ignored_by_modes_without_an_integral_loop():
     """A registered formulation may carry it into a cartesian-mode classical controller's env."""
     actions = [np.full(3, 0.3)] * 10

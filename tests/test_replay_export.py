@@ -228,9 +228,13 @@ def model_jacobian(env) -> np.ndarray:
     return jacobian(task.aux[0, AUX["p_ref"]], ep.controller.model or ep.plant, coupled=True)
 
 
-def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int) -> int:
-    """One episode: the rig builds each observation and runs the loop; both must match the env."""
+def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int, camera=None) -> int:
+    """One episode: the rig builds each observation and runs the loop; both must match the env. With an
+    integral loop faster than the agent, ``camera`` (the same noise-free env at the loop's period, holding
+    each action) gives the camera samples inside each agent period."""
     obs_env, _ = env.reset(seed=seed)
+    if camera is not None:
+        camera.reset(seed=seed)
     task = env.unwrapped.task
     loop.reset()
     context = rig.ContextFilter(spec) if "error_trend" in [f["name"] for f in spec.fields] else None
@@ -243,6 +247,11 @@ def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int) -> 
         action = policy(obs)
         jac = model_jacobian(env) if spec.action_mode in ("integral", "cartesian") else None
         loop.step(action, obs, jac)
+        for _ in range(spec.integral_samples - 1):
+            camera.step(action)
+            loop.integrate(env_fields(camera)["pos_error"], model_jacobian(camera))
+        if camera is not None:
+            camera.step(action)
         obs_env, _, terminated, truncated, _ = env.step(action)
         done = terminated or truncated
         fields = env_fields(env)
@@ -266,7 +275,9 @@ def test_rig_loop_driven_by_the_onnx_file_reproduces_the_env_episode(run_dir, on
         return sess.run(None, {"observation": obs[None]})[0][0]
 
     env = gym.make(SCENARIO, **ctrl.env_kwargs)
-    steps = drive(env, rig.ResidualLoop(spec), spec, policy, seed=7)
+    camera = gym.make(SCENARIO, **{**ctrl.env_kwargs, "agent_period": spec.ramp_period})
+    assert spec.integral_samples == 5  # the default formulation: a 10 ms loop under 50 ms decisions
+    steps = drive(env, rig.ResidualLoop(spec), spec, policy, seed=7, camera=camera)
     assert steps == 80 and np.abs(env.unwrapped.task.residual[0]).max() > 1e-6  # the residual moved
 
 
@@ -316,10 +327,10 @@ def test_rig_loop_integrates_at_the_integral_period():
     decision and integrate at the four camera samples between; its residual and ramp are the env's.
     The camera samples come from a 10 ms env holding each action (noise-free Paper1: the same physics)."""
     kwargs = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05, "integral_period": 0.01,
-              "feedforward": True}  # fmt: skip
+              "integral_dead_zone": 0.2, "feedforward": True}  # fmt: skip
     meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), "CPRD-Paper1-v0")
     spec = rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in meta.items()})
-    assert spec.integral_samples == 5 and spec.ramp_period == pytest.approx(0.01)
+    assert spec.integral_samples == 5 and spec.ramp_period == pytest.approx(0.01) and spec.integral_dead_zone == 0.2
     sliced = gym.make("CPRD-Paper1-v0", **kwargs)
     camera = gym.make("CPRD-Paper1-v0", **{**kwargs, "agent_period": 0.01})
     obs_sliced, _ = sliced.reset(seed=4)

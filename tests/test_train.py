@@ -137,3 +137,48 @@ def test_benchmark_cli_rejects_a_missing_model(tmp_path):
         timeout=120,
     )
     assert proc.returncode != 0 and "no such model" in proc.stderr
+
+
+def test_member_score_ranks_any_harm_below_every_safe_model():
+    from agents.callbacks import member_score
+
+    safe_small_gain = member_score([0.99, 1.0, 1.04])
+    big_gain_one_harm = member_score([0.1, 1.0, 1.2])
+    assert member_score([0.5, 0.9, 1.0]) < safe_small_gain < big_gain_one_harm
+    assert member_score([1.0, 1.0, 1.0]) == pytest.approx(1.0)
+
+
+def test_best_by_members_keeps_the_model_of_least_member_score(tmp_path):
+    """On the training mixture: per-member ratios to the base controller in tracking.csv, and the best
+    model saved at the evaluation of least member_score (not of largest return)."""
+    import csv
+    import json
+
+    from agents.callbacks import member_score
+    from agents.persist import manifest_path
+
+    args = ["--algo", "sac", "--timesteps", "1200", "--log-dir", str(tmp_path), "--no-progress", "--no-benchmark",
+            "--set", "eval_freq=600", "--set", "eval_episodes=3", "--set", "best_by=members",
+            *SMOKE["sac"]]  # fmt: skip
+    assert train.main(args) == 0
+    (run_dir,) = tmp_path.iterdir()
+    rows = list(csv.DictReader((run_dir / "eval" / "tracking.csv").open()))
+    members = [c for c in rows[0] if c.startswith("vs_base:")]
+    assert [m.split(":", 1)[1] for m in members] == ["CPRD-v0", "CPRD-Saturating-v0", "CPRD-Elastic-v0"]
+    scores = [member_score([float(r[m]) for m in members]) for r in rows]
+    best_row = rows[int(np.argmin(scores))]
+    manifest = json.loads(manifest_path(run_dir / "best" / "best_model.zip").read_text())
+    assert manifest["num_timesteps"] == int(best_row["timesteps"])
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--env", "CPRD-Paper1-v0", "--set", "best_by=members"], "best_by: 'members' needs a training mixture"),
+        (["--set", "best_by=members", "--set", "eval_episodes=2"], "eval_episodes must be >= 3"),
+        (["--set", "best_by=worst"], "best_by"),
+    ],
+)
+def test_best_by_errors_before_any_run_folder(extra, message, tmp_path, capsys):
+    assert train.main(["--algo", "sac", "--timesteps", "300", "--log-dir", str(tmp_path), *extra]) == 2
+    assert message in capsys.readouterr().err and not any(tmp_path.iterdir())
