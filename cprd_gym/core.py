@@ -200,6 +200,7 @@ class TaskBatch:
             cartesian_rate=self.cartesian_rate,
             integral_gain=integral_gain,
             integral_slices=self.integral_slices,
+            integral_dead_zone=float(self.config.integral_dead_zone),
         )
         cfg[CFG["integral_log_range"]] = INTEGRAL_LOG_RANGE if self.integral_map == "log" else 0.0
         return cfg

@@ -118,6 +118,10 @@ class TaskConfig:
         (k = integral_gain * max(a, 0), above) or ``"log"`` (k = integral_gain * exp(3.0 (a - 1)), from
         integral_gain / 400 at a = -1 through integral_gain / 20 at a = 0 to integral_gain at a = 1:
         no dead zone, so every action moves the gain, and relative steps of the gain are equally cheap).
+    :param integral_dead_zone: with the ``"linear"`` map, the action up to which the gain is exactly 0:
+        k = integral_gain * max(a - integral_dead_zone, 0) / (1 - integral_dead_zone), in [0, 1). A
+        wide exact-zero region makes "no integral action" a range of outputs rather than a point, so a
+        policy need not hit 0 precisely to leave a scenario where integral action hurts alone.
     :param integral_period: sampling period of the ``integral`` mode's loop [s]; None: the agent
         period. With a shorter one the agent still chooses the gain once per agent period, and the
         loop integrates the camera error sampled every ``integral_period`` under that gain (each
@@ -147,6 +151,7 @@ class TaskConfig:
     integral_gain: float = 10.0
     integral_map: str = "linear"
     integral_period: float | None = None
+    integral_dead_zone: float = 0.0
     reward: str = "tracking"
     reward_weights: dict[str, float] | None = None
     privileged: bool = False
@@ -191,6 +196,10 @@ class TaskConfig:
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
         slices = integral_slices(self.integral_period, self.agent_period, n_sub, self.action_mode)
+        if not (is_finite_number(self.integral_dead_zone) and 0.0 <= self.integral_dead_zone < 1.0):
+            raise ValueError(f"integral_dead_zone must be a number in [0, 1), got {self.integral_dead_zone!r}")
+        if self.integral_dead_zone > 0 and self.integral_map != "linear":
+            raise ValueError(f"integral_dead_zone needs integral_map='linear', got {self.integral_map!r}")
         if self.reward not in REWARD_MODES:
             raise ValueError(f"reward must be one of {REWARD_MODES}, got {self.reward!r}")
         bound = _setpoint_bounds(self.setpoint_bound, scenario)
