@@ -41,16 +41,18 @@ NET_ARCHS = {"64-64": [64, 64], "256-256": [256, 256], "400-300": [400, 300]}
 
 
 def env_space(trial) -> dict[str, Any]:
-    """The env formulation keys the project found to matter (README, "What mattered"). The integral mode's
-    loop keeps sampling the camera every 10 ms whatever the agent period (``integral_period``; the other
-    modes have none)."""
+    """The env formulation keys the project found to matter (README, "What mattered"); for the integral
+    mode also whether its loop samples the camera at the agent period or every 10 ms (``integral_period``)."""
     action_mode = trial.suggest_categorical("action_mode", ["integral", "cartesian", "setpoint"])
-    return {
+    space = {
         "env_kwargs.action_mode": action_mode,
         "env_kwargs.agent_period": trial.suggest_categorical("agent_period", [0.01, 0.02, 0.05]),
         "env_kwargs.observe": trial.suggest_categorical("observe", ["errors", "errors_context", "full"]),
-        "env_kwargs.integral_period": 0.01 if action_mode == "integral" else None,
     }
+    if action_mode == "integral":
+        loop = trial.suggest_categorical("integral_loop", ["agent_period", "10ms"])
+        space["env_kwargs.integral_period"] = 0.01 if loop == "10ms" else None
+    return space
 
 
 def off_policy_space(trial) -> dict[str, Any]:

@@ -20,8 +20,6 @@ default:
     action_mode: integral
     observe: errors_context
     agent_period: 0.05
-    integral_period: 0.01
-    integral_dead_zone: 0.2
     feedforward: true
     reward: pd_relative
     reward_weights:

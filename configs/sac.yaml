@@ -7,7 +7,7 @@ default:
   n_envs: 6                # CPRD-Mix-v0: 2 systems per member (CPRD-v0, Saturating, Elastic)
   policy: MlpPolicy
   zero_init_policy: true   # start exactly at the base controller, PD + u^o (zero gain)
-  initial_log_std: -1.5    # initial exploration std 0.22: reaches past the gain's dead zone (a <= 0.2)
+  initial_log_std: -3.0    # small initial exploration (std 0.05 of the action: +-0.5 /s of gain)
   target_entropy: -9.0     # and keeps it small: the env integrates the action into an offset
   learning_rate: 0.0003
   buffer_size: 300000
@@ -24,9 +24,7 @@ default:
   env_kwargs:            # = cprd_gym.tasks.DEFAULT_FORMULATION (a test keeps them equal)
     action_mode: integral  # the action is the gain (>= 0) of a Cartesian integral loop: bounded damage
     observe: errors_context  # errors, saturation and the camera error's trend and roughness (bias vs noise)
-    agent_period: 0.05     # 20 Hz decisions of the gain ...
-    integral_period: 0.01  # ... of an integral loop that samples the camera at 100 Hz (the classical PD+FF+I's rate)
-    integral_dead_zone: 0.2  # gain exactly 0 for a <= 0.2: "off" is a range of outputs, not a point
+    agent_period: 0.05     # 20 Hz decisions
     feedforward: true      # the base controller is PD + u^o, which is at most PD's error everywhere
     reward: pd_relative    # reward = log(e_base / e) per step (error_scale 0.2 mm): scale-free, so a
     reward_weights:        # 2x worse on a 0.5 mm scenario costs as much as 2x better on a 10 mm one

@@ -13,15 +13,13 @@ default:
   gamma: 0.98
   train_freq: 1
   gradient_steps: 2
-  action_noise: {type: normal, sigma: 0.2}  # reaches past the gain's dead zone (a <= 0.2)
+  action_noise: {type: normal, sigma: 0.03}
   policy_kwargs:
     net_arch: [256, 256]
   env_kwargs:             # the default formulation (cprd_gym.tasks.DEFAULT_FORMULATION; tuned with SAC only)
     action_mode: integral
     observe: errors_context
     agent_period: 0.05
-    integral_period: 0.01
-    integral_dead_zone: 0.2
     feedforward: true
     reward: pd_relative
     reward_weights:

@@ -4,7 +4,7 @@ default:
   n_envs: 4
   policy: MlpPolicy
   zero_init_policy: true   # start exactly at PD (zero deterministic residual)
-  initial_log_std: -1.5    # std 0.22: reaches past the gain's dead zone (a <= 0.2)
+  initial_log_std: -3.0    # small initial exploration: the env integrates the action
   target_entropy: -9.0     # and keeps it small (std ~0.03): noise becomes a random walk of the offset
   learning_rate: 0.0003
   buffer_size: 300000
@@ -22,8 +22,6 @@ default:
     action_mode: integral
     observe: errors_context
     agent_period: 0.05
-    integral_period: 0.01
-    integral_dead_zone: 0.2
     feedforward: true
     reward: pd_relative
     reward_weights:

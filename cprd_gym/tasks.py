@@ -17,8 +17,6 @@ DEFAULT_FORMULATION: dict[str, Any] = {
     "action_mode": "integral",
     "observe": "errors_context",
     "agent_period": 0.05,
-    "integral_period": 0.01,
-    "integral_dead_zone": 0.2,
     "feedforward": True,
     "reward": "pd_relative",
     "reward_weights": {"error_scale": 0.0002},

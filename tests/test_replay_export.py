@@ -247,10 +247,10 @@ def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int, cam
         action = policy(obs)
         jac = model_jacobian(env) if spec.action_mode in ("integral", "cartesian") else None
         loop.step(action, obs, jac)
-        for _ in range(spec.integral_samples - 1):
-            camera.step(action)
-            loop.integrate(env_fields(camera)["pos_error"], model_jacobian(camera))
         if camera is not None:
+            for _ in range(spec.integral_samples - 1):
+                camera.step(action)
+                loop.integrate(env_fields(camera)["pos_error"], model_jacobian(camera))
             camera.step(action)
         obs_env, _, terminated, truncated, _ = env.step(action)
         done = terminated or truncated
@@ -275,8 +275,9 @@ def test_rig_loop_driven_by_the_onnx_file_reproduces_the_env_episode(run_dir, on
         return sess.run(None, {"observation": obs[None]})[0][0]
 
     env = gym.make(SCENARIO, **ctrl.env_kwargs)
-    camera = gym.make(SCENARIO, **{**ctrl.env_kwargs, "agent_period": spec.ramp_period})
-    assert spec.integral_samples == 5  # the default formulation: a 10 ms loop under 50 ms decisions
+    # with an integral loop faster than the decisions, the camera samples between come from a faster twin
+    twin = {**ctrl.env_kwargs, "agent_period": spec.ramp_period}
+    camera = gym.make(SCENARIO, **twin) if spec.integral_samples > 1 else None
     steps = drive(env, rig.ResidualLoop(spec), spec, policy, seed=7, camera=camera)
     assert steps == 80 and np.abs(env.unwrapped.task.residual[0]).max() > 1e-6  # the residual moved
 
