@@ -285,7 +285,7 @@ class ResidualLoop:
             else:
                 dead = spec.integral_dead_zone
                 self._gain = spec.integral_gain * np.maximum(a - dead, 0.0) / (1.0 - dead)
-            new = np.clip(self.residual - self._gain * error * spec.ramp_period / spec.bound, -1.0, 1.0)
+            new = self._integrated(error)
         elif spec.action_mode in ("setpoint", "voltage"):
             new = self.residual + spec.alpha * (a - self.residual)
         else:
@@ -303,9 +303,14 @@ class ResidualLoop:
         clip = spec.clip * self._pos_scale
         error = np.clip(np.asarray(pos_error, dtype=np.float64).reshape(3), -clip, clip)
         self.previous = self.residual.copy()
-        self.residual = np.clip(self.residual - self._gain * error * spec.ramp_period / spec.bound, -1.0, 1.0)
+        self.residual = self._integrated(error)
         self._update_ramp(jacobian)
         return self.residual
+
+    def _integrated(self, error: np.ndarray) -> np.ndarray:
+        """The residual after one sample of the integral loop on ``error`` [m] under the current gain."""
+        spec = self.spec
+        return np.clip(self.residual - self._gain * error * spec.ramp_period / spec.bound, -1.0, 1.0)
 
     @property
     def _pos_scale(self) -> float:
