@@ -317,7 +317,10 @@ def test_postgres_two_workers_one_killed_match_sqlite(postgres_url, sqlite_study
     assert trials[killed_trial].state.name == "FAIL"  # detected stale through its heartbeat
     killed_cell = study.cell_of(trials[killed_trial])
     redo = info["kept"][killed_cell]
-    assert redo.number > killed_trial and killed_trial in redo.system_attrs.get("retry_history", [])
+    # Optuna's heartbeat callback queued the cell again. When both workers started at once and each queued the grid,
+    # a duplicate waiting trial of the cell may be claimed first; the retry then yields to it (one record either way).
+    assert any(killed_trial in t.system_attrs.get("retry_history", []) for t in trials.values())
+    assert redo.number > killed_trial and redo.user_attrs["worker"].endswith(f":{survivor.pid}")
     assert redo.user_attrs["run_dir"] != trials[killed_trial].user_attrs.get("run_dir")  # from scratch
     report = tmp_path / "report"
     rep = run_cli("report", "--study", "grid", "--storage", postgres_url, "--out", str(report))
