@@ -120,6 +120,9 @@ def interval_statistics(matrix: np.ndarray, median) -> dict[str, float]:
     def aggregate(x):
         return np.array([median(x), metrics.aggregate_iqm(x)])
 
+    if matrix.shape[0] == 1:  # one run per task: every stratified resample is the matrix itself
+        mid, iqm = aggregate(matrix)
+        return interval_record(mid, iqm, np.array([[mid, iqm], [mid, iqm]]))
     # rliable's StratifiedBootstrap draws its indices from the global NumPy generator (not from random_state):
     # seed it for the call and give the caller its state back.
     state = np.random.get_state()
@@ -133,6 +136,11 @@ def interval_statistics(matrix: np.ndarray, median) -> dict[str, float]:
     finally:
         np.random.set_state(state)
     (mid, iqm), ci = point["agent"], interval["agent"]
+    return interval_record(mid, iqm, ci)
+
+
+def interval_record(mid: float, iqm: float, ci: np.ndarray) -> dict[str, float]:
+    """The median and IQM with their intervals (``ci``: rows lower / upper, columns median / IQM)."""
     return {
         "median": float(mid),
         "median_lo": float(ci[0, 0]),

@@ -103,6 +103,27 @@ def test_seed_statistics_are_rliable_intervals_around_the_median():
     assert report.seed_statistics([0.2, 0.3, 0.9]) == stats  # seeded bootstrap: reproducible
 
 
+def test_one_run_per_task_gives_rliables_degenerate_interval_without_resampling():
+    import warnings
+
+    from rliable import library as rly
+    from rliable import metrics
+
+    matrix = np.array([[0.7, 0.3, 1.2]])
+
+    def aggregate(x):
+        return np.array([metrics.aggregate_median(x), metrics.aggregate_iqm(x)])
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", FutureWarning)
+        point, interval = rly.get_interval_estimates(
+            {"a": matrix}, aggregate, reps=50, random_state=np.random.RandomState(0)
+        )
+    expected = report.interval_record(*point["a"], interval["a"])
+    assert report.task_statistics(matrix.tolist()) == expected
+    assert report.seed_statistics([0.4]) == {k: 0.4 for k in expected}
+
+
 def test_verdict_counts_a_win_only_when_the_interval_clears_the_bar():
     assert report.verdict(0.1, 0.4, 0.5) == "win"
     assert report.verdict(0.1, 0.6, 0.5) == "tie"
