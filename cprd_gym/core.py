@@ -18,6 +18,7 @@ import numpy as np
 from . import kernel as K
 from .disturbances import GUST_DT
 from .dynamics import ideal_voltage_along
+from .guard import IntegralGuard, Measurement
 from .kernel import (
     CFG,
     CFG_WIDTH,
@@ -67,6 +68,7 @@ _AUX_THETA_REF, _AUX_U, _AUX_SAT = K.AUX["theta_ref"], K.AUX["u"], K.AUX["sat_fr
 # declared in kernel.py, beside the compiled code that fills them; the observation sets and the context
 # fields the task layer appends (CONTEXT_FIELDS, filtered over CONTEXT_TAU) in task_config.py.
 POS_ERROR = slice(K.O_POS_ERROR, K.O_POS_ERROR + 3)  # the camera error the context fields filter
+SATURATION = slice(K.O_SATURATION, K.O_SATURATION + 3)
 
 
 def observation_columns(observe: str, privileged: bool) -> np.ndarray:
@@ -138,6 +140,8 @@ class TaskBatch:
         self.integral_map = config.integral_map
         self.integral_slices = resolved.integral_slices
         self.integral_period = self.agent_period / self.integral_slices
+        guarded = config.integral_guard and self.action_mode == "integral"
+        self.guard = IntegralGuard(num, self.agent_period) if guarded else None
         self._init_observation(config)
         self._allocate()
         self.cfg = self._packed_cfg(float(config.integral_gain))
@@ -269,6 +273,9 @@ class TaskBatch:
         self.error_trend[i] = 0.0
         self.error_roughness_sq[i] = 0.0
         self.last_error[i] = self.full_obs[i, POS_ERROR]
+        if self.guard is not None:
+            model = ep.controller.model or ep.plant
+            self.guard.reset(i, model, self._measurement(slice(i, i + 1)))
 
     def _update_context(self) -> None:
         """Low-pass the camera error (its observed, scaled value) and its per-step change."""
@@ -306,6 +313,8 @@ class TaskBatch:
 
     def _task_step(self, actions: np.ndarray) -> bool:
         """One compiled call for every system; False (nothing changed) when an action is not finite."""
+        if self.guard is not None and np.all(np.isfinite(actions)):
+            actions = self.guard.gate(actions)
         stepped = _task_step(
             actions,
             self.mem,
@@ -321,7 +330,25 @@ class TaskBatch:
         )
         if stepped and self.with_context:
             self._update_context()
+        if stepped and self.guard is not None:
+            self.guard.update(self._measurement(slice(0, self.num)))
         return stepped
+
+    def _measurement(self, rows: slice) -> Measurement:
+        """The camera's (noisy, unclipped) carrier position and velocity, the motor rates and the
+        saturation of the systems ``rows``, as the observation of this step saw them."""
+        index = np.arange(self.num)[rows]
+        sample = np.minimum(self.steps[index], self.noise.shape[1] - 1)
+        noise = self.noise[index, sample]
+        states = self.states[index]
+        position = states[:, K.STATE["p"]] + noise[:, :3]
+        return Measurement(
+            position=position,
+            position_error=position - self.aux[index][:, K.AUX["p_ref"]],
+            velocity=states[:, K.STATE["pd"]] + noise[:, 3:],
+            motor_rate=self.aux[index][:, K.AUX["theta_dot"]],
+            saturation=self.full_obs[index][:, SATURATION],
+        )
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Advance every system by one agent period; returns reward, terminated, truncated.
@@ -383,6 +410,8 @@ class TaskBatch:
             "min_tension": ax[:, K.A_MINT],
             "clipped_actions": self.clipped.copy(),
         }
+        if self.guard is not None:
+            info["integral_guard_holding"] = self.guard.holding
         if self.shadow:
             info["pd_tracking_error"] = np.sqrt(self.aux[n:, K.A_MSE])
         return info
@@ -412,6 +441,8 @@ class TaskBatch:
             "clipped_actions": int(self.clipped[i]),
             "termination_reason": K.STATUS_NAMES.get(int(vals[K.A_STATUS]), ""),
         }
+        if self.guard is not None:
+            info["integral_guard_holding"] = bool(self.guard.holding[i])
         if self.shadow:
             info["pd_tracking_error"] = math.sqrt(self.aux[self.num + i, K.A_MSE])
         return info

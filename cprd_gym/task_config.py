@@ -129,6 +129,10 @@ class TaskConfig:
         action a is then exactly the classical PD(+FF)+I loop of gain integral_gain * a at that rate.
         Must divide the agent period into a whole number of whole substeps; the other action modes
         ignore it.
+    :param integral_guard: hold the ``integral`` mode's loop (gain 0, its offset kept), whatever the
+        action, until the low-passed camera error has exceeded 2 mm once, and while the camera sees sway
+        (its velocity disagrees with the encoders' by more than 3 cm/s RMS) or the motors have saturated
+        recently (``cprd_gym.guard``); needs ``integral_map="linear"``. The other action modes ignore it.
     :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
     :param reward_weights: None (the defaults) or a mapping of :class:`RewardWeights` fields.
     :param privileged: observe the wind force.
@@ -152,6 +156,7 @@ class TaskConfig:
     integral_map: str = "linear"
     integral_period: float | None = None
     integral_dead_zone: float = 0.0
+    integral_guard: bool = False
     reward: str = "tracking"
     reward_weights: dict[str, float] | None = None
     privileged: bool = False
@@ -200,6 +205,10 @@ class TaskConfig:
             raise ValueError(f"integral_dead_zone must be a number in [0, 1), got {self.integral_dead_zone!r}")
         if self.integral_dead_zone > 0 and self.integral_map != "linear":
             raise ValueError(f"integral_dead_zone needs integral_map='linear', got {self.integral_map!r}")
+        if self.integral_guard and self.integral_map != "linear":
+            raise ValueError(
+                f"integral_guard needs integral_map='linear' (a gain of exactly 0), got {self.integral_map!r}"
+            )
         if self.reward not in REWARD_MODES:
             raise ValueError(f"reward must be one of {REWARD_MODES}, got {self.reward!r}")
         bound = _setpoint_bounds(self.setpoint_bound, scenario)
@@ -218,7 +227,12 @@ class TaskConfig:
 
     def _check_types(self) -> None:
         """The flags are bools, the numbers finite numbers."""
-        for name, value in (("feedforward", self.feedforward), ("privileged", self.privileged)):
+        flags = (
+            ("feedforward", self.feedforward),
+            ("privileged", self.privileged),
+            ("integral_guard", self.integral_guard),
+        )
+        for name, value in flags:
             if not (isinstance(value, (bool, np.bool_)) or (name == "feedforward" and value is None)):
                 allowed = "True, False or None" if name == "feedforward" else "True or False"
                 raise ValueError(f"{name} must be {allowed}, got {value!r}")
