@@ -1,0 +1,63 @@
+"""The integral guard with a constant gain (guarded PD+FF+I) against PD and the one-tuning bar.
+
+``python scripts/guard_benchmark.py [--episodes 10]`` evaluates, on the benchmark's seeds
+(3 000 000 + i; Paper1 and Paper2 are fixed episodes), the ``integral`` mode of the default
+formulation with a 10 ms loop, ``integral_guard=True`` and constant actions 0.5 / 0.7 (k = 5 / 7 /s),
+and PD+FF+I with its one-tuning gain; it prints the ratio of mean RMSE to PD's per scenario,
+nominal and randomised, and the failures. README: "What was tried on 2026-12-16, second part".
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from agents.benchmark import EVAL_SEED0, SCENARIO_IDS, Controller, run_episode
+from agents.classical import classical_controller
+from cprd_gym.tasks import DEFAULT_FORMULATION
+
+
+class ConstantGain:
+    """A policy that always outputs the same action (the integral mode's gain / 10 /s)."""
+
+    def __init__(self, action: float) -> None:
+        self.action = action
+
+    def predict(self, obs, deterministic: bool = True):
+        return np.full(3, self.action, dtype=np.float32), None
+
+
+def controllers(randomize: bool) -> tuple[Controller, dict[str, Controller]]:
+    extra = {"randomize": True} if randomize else {}
+    pd = classical_controller("PD")
+    bar = classical_controller("PD+FF+I")
+    guarded = dict(DEFAULT_FORMULATION, integral_period=0.01, integral_guard=True, **extra)
+    others = {f"guarded PD+FF+I k={10 * a:g}": Controller("guarded", ConstantGain(a), guarded) for a in (0.5, 0.7)}
+    others[bar.name] = Controller(bar.name, bar.policy, {**bar.env_kwargs, **extra})
+    return Controller("PD", pd.policy, {**pd.env_kwargs, **extra}), others
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--episodes", type=int, default=10, choices=range(1, 101), metavar="N (1-100)")
+    args = parser.parse_args(argv)
+    t0 = time.time()
+    seeds = [EVAL_SEED0 + i for i in range(args.episodes)]
+    for randomize in (False, True):
+        pd, others = controllers(randomize)
+        for scenario in SCENARIO_IDS:
+            base = np.mean([run_episode(scenario, pd, s)["rmse_mm"] for s in seeds])
+            cells = [f"{'randomised' if randomize else 'nominal'} {scenario}: PD {base:.3f} mm"]
+            for name, ctrl in others.items():
+                runs = [run_episode(scenario, ctrl, s) for s in seeds]
+                failures = sum(bool(r.get("termination_reason")) for r in runs)
+                ratio = np.mean([r["rmse_mm"] for r in runs]) / base
+                cells.append(f"{name} {ratio:.3f}" + (f" ({failures} failures)" if failures else ""))
+            print(" | ".join(cells), flush=True)
+    print(f"{time.time() - t0:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
