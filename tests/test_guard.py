@@ -40,8 +40,9 @@ def test_the_encoder_velocity_is_the_inverse_jacobian_of_the_pds_model():
 
 
 def test_held_from_the_reset_and_on_elastic_ropes_a_gain_changes_nothing():
-    """The filter starts above the sway limit: the first steps of any episode are the PD + u^o's, and on
-    CPRD-Elastic-v0 the sway keeps the loop held, so the largest gain gives the zero action's episode."""
+    """The loop waits for a bias (and the sway filter starts above its limit): the first steps of any
+    episode are the PD + u^o's whatever the gain; on CPRD-Elastic-v0 the sway keeps the loop held, so the
+    largest gain moves the offset by less than a tenth of what it does there unguarded."""
     zero = rollout("CPRD-v0", GUARDED, 0.0, 5)
     full = rollout("CPRD-v0", GUARDED, 1.0, 5)
     assert all(np.array_equal(x[0], y[0]) for x, y in zip(zero, full, strict=True)) and all(h for *_, h in full)
@@ -62,9 +63,13 @@ def test_where_the_camera_and_the_encoders_agree_the_loop_acts():
 
 
 def test_the_guard_state_restarts_with_every_episode_and_in_a_batch():
-    a = rollout("CPRD-v0", GUARDED, 0.8, 60)
-    b = rollout("CPRD-v0", GUARDED, 0.8, 60)
-    assert all(np.array_equal(x[0], y[0]) for x, y in zip(a, b, strict=True))
+    env = gym.make("CPRD-v0", **GUARDED)
+    episodes = []
+    for _ in range(2):  # the same env, reset with the same seed: the engaged latch and filters start again
+        env.reset(seed=3)
+        episodes.append([env.step(np.full(3, 0.8, np.float32))[0] for _ in range(100)])
+    assert all(np.array_equal(x, y) for x, y in zip(*episodes, strict=True))
+    assert env.unwrapped.task.guard.engaged[0]  # it engaged: equal episodes mean that reset released it
     batch = TaskBatch("default", 2, **{k: v for k, v in GUARDED.items()})
     assert batch.guard is not None and batch.guard.holding.all()
     assert TaskBatch("default", 1, **{**GUARDED, "action_mode": "cartesian"}).guard is None  # other modes ignore it
