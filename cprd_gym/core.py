@@ -340,14 +340,14 @@ class TaskBatch:
         index = np.arange(self.num)[rows]
         sample = np.minimum(self.steps[index], self.noise.shape[1] - 1)
         noise = self.noise[index, sample]
-        states = self.states[index]
+        states, aux = self.states[index], self.aux[index]
         position = states[:, K.STATE["p"]] + noise[:, :3]
         return Measurement(
             position=position,
-            position_error=position - self.aux[index][:, K.AUX["p_ref"]],
+            position_error=position - aux[:, K.AUX["p_ref"]],
             velocity=states[:, K.STATE["pd"]] + noise[:, 3:],
-            motor_rate=self.aux[index][:, K.AUX["theta_dot"]],
-            saturation=self.full_obs[index][:, SATURATION],
+            motor_rate=aux[:, K.AUX["theta_dot"]],
+            saturation=self.full_obs[index, SATURATION],
         )
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
