@@ -29,7 +29,8 @@ from .persist import atomic_write
 ACTION_MEANING = {
     "integral": "per axis, gain k [1/s] of an integral loop on the measured Cartesian error: d(dp)/dt = -k e, "
     "|dp| <= bound [m]; the PD's motor reference gets J_d(p_ref) dp; k = integral_gain * "
-    "max(a - integral_dead_zone, 0) / (1 - integral_dead_zone) (integral_map linear) or "
+    "max(a - integral_dead_zone, 0) / (1 - integral_dead_zone) (integral_map linear; with integral_base_gain b > 0: "
+    "b (1 + a) for a < 0, b + (integral_gain - b) a for a >= 0) or "
     "integral_gain * exp(integral_log_range * (a - 1)) (integral_map log); the loop samples the camera "
     "every integral_period [s] under the gain chosen at the agent period's start",
     "cartesian": "per axis, rate of the Cartesian reference offset dp: d(dp)/dt = a * cartesian_rate [m/s], "
@@ -66,6 +67,25 @@ def policy_module(ctrl: Controller):
     return DeterministicPolicy().eval()
 
 
+def guard_metadata() -> dict[str, Any]:
+    """The integral guard's rule and constants (:mod:`cprd_gym.guard`; :class:`agents.rig.Guard` runs it)."""
+    from cprd_gym import guard
+
+    return {
+        "rule": "action 0 (gain 0) unless engaged (low-passed camera error has exceeded engage_limit since reset), "
+        "sway (low-passed RMS of v_camera - J_d(p_camera)^-1 theta_dot, largest axis) <= sway_limit, and "
+        "low-passed saturated fraction <= saturation_limit or low-passed camera error > bias_override",
+        "engage_limit_m": guard.ENGAGE_LIMIT,
+        "bias_tau_s": guard.BIAS_TAU,
+        "sway_limit_m_s": guard.SWAY_LIMIT,
+        "sway_start_m_s": guard.SWAY_START,
+        "sway_tau_s": guard.SWAY_TAU,
+        "saturation_limit": guard.SATURATION_LIMIT,
+        "saturation_tau_s": guard.SATURATION_TAU,
+        "bias_override_m": guard.BIAS_OVERRIDE,
+    }
+
+
 def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
     """The conventions a rig must follow (see the module docstring), as plain JSON-able values."""
     import cprd_gym
@@ -75,14 +95,11 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
 
     kwargs = {"scenario": cprd_gym.ENV_IDS[benchmark_scenario(env_id)], **ctrl.env_kwargs}
     task = task_from_env_kwargs(1, kwargs)
-    if task.guard is not None:
-        raise ValueError(
-            "integral_guard=True: agents.rig does not implement the integral guard; export a model without it"
-        )
     chosen = OBSERVATION_SETS[task.observe]
     fields = [f for f in OBS_FIELDS if f[0] in chosen] + ([PRIVILEGED_FIELD] if task.privileged else [])
     fields += list(CONTEXT_FIELDS) if task.with_context else []  # the task layer appends them last
     prm = task.scenario.params
+    model = task.scenario.nominal  # the PD's model (the guard's J_d); a rig has its own calibration
     return {
         "observation": {
             "fields": [
@@ -104,17 +121,21 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
             "integral_log_range": float(task.cfg[CFG["integral_log_range"]]),
             "integral_period": task.integral_period if task.action_mode == "integral" else None,
             "integral_dead_zone": float(task.cfg[CFG["integral_dead_zone"]]),
+            "integral_base_gain": float(task.cfg[CFG["integral_base_gain"]]),
             "alpha": task.alpha,
+            "integral_guard": task.guard is not None,
+            "guard": guard_metadata() if task.guard is not None else None,
         },
         "agent_period": task.agent_period,
         "pd": {"K_lp": prm.K_lp, "K_lv": prm.K_lv, "rate_hz": 1.0 / prm.dt, "feedforward": task.scenario.feedforward},
         "u_max": prm.u_max,
+        "pd_model": {"anchors": model.anchors.tolist(), "R": model.R.tolist(), "unit": "m"},
         "box": [prm.d, prm.s, prm.v],
         "duration": task.scenario.duration,
         "env_id": env_id,
         "env_kwargs": ctrl.env_kwargs,
         "controller": ctrl.name,
-        "rig_module": "agents.rig (numpy): RigSpec.from_onnx, raw_fields, build_observation, ResidualLoop",
+        "rig_module": "agents.rig (numpy): RigSpec.from_onnx, raw_fields, build_observation, Guard, ResidualLoop",
     }
 
 

@@ -42,6 +42,7 @@ TASK_KEYS = (
     "integral_map",
     "integral_period",
     "integral_dead_zone",
+    "integral_base_gain",
     "integral_guard",
     "residual_smoothing",
     "feedforward",

@@ -9,7 +9,9 @@ every agent period, the rig does what the env does (``cprd_gym.kernel._observe``
    set to 0, the fields the policy was trained with selected in their order (all of it from the
    model's metadata, :class:`RigSpec`);
 3. the policy: ``action = session.run(None, {"observation": obs[None]})[0][0]``;
-4. :class:`ResidualLoop`: the action drives the residual the PD gets over the next period, as in the
+4. :class:`Guard` (models trained with ``integral_guard=True``): the action of a held loop becomes 0
+   (the same filters as the env's, :mod:`cprd_gym.guard`, on the rig's samples);
+5. :class:`ResidualLoop`: the action drives the residual the PD gets over the next period, as in the
    env: ``integral`` and ``cartesian`` modes integrate a Cartesian offset dp of the reference (the PD's
    motor-angle reference gets J_model(p_ref) dp, ramped linearly across the period), ``setpoint`` a
    filtered motor-angle offset (ramped), ``voltage`` a filtered voltage added before saturation.
@@ -45,6 +47,9 @@ class RigSpec:
         k = integral_gain exp(integral_log_range (a - 1)).
     :param alpha: filter coefficient of ``setpoint`` / ``voltage`` modes (1 = no filter).
     :param integral_dead_zone: the linear map's exact-zero region: k = integral_gain max(a - dz, 0) / (1 - dz).
+    :param integral_guard: the model was trained with the env's integral guard: run :class:`Guard`.
+    :param integral_base_gain: > 0: the linear map is k = base (1 + a) for a < 0, base + (integral_gain -
+        base) a for a >= 0 (a zero action is the PD(+FF)+I loop of gain base).
     :param integral_period: sampling period of the ``integral`` mode's loop [s] (0: the agent period);
         with a shorter one the loop also integrates at the camera samples inside each agent period
         (:meth:`ResidualLoop.integrate`).
@@ -63,6 +68,8 @@ class RigSpec:
     integral_log_range: float = 0.0
     integral_period: float = 0.0
     integral_dead_zone: float = 0.0
+    integral_guard: bool = False
+    integral_base_gain: float = 0.0
 
     @property
     def ramp_period(self) -> float:
@@ -107,6 +114,8 @@ class RigSpec:
             integral_log_range=float(action.get("integral_log_range", 0.0)),
             integral_period=float(action.get("integral_period") or 0.0),
             integral_dead_zone=float(action.get("integral_dead_zone", 0.0)),
+            integral_guard=bool(action.get("integral_guard", False)),
+            integral_base_gain=float(action.get("integral_base_gain", 0.0)),
         )
 
     @classmethod
@@ -227,6 +236,68 @@ class ContextFilter:
         return {"error_trend": self.trend * self.scale, "error_roughness": np.sqrt(self.roughness_sq) * self.scale}
 
 
+class Guard:
+    """The ``integral`` mode's runtime guard (:mod:`cprd_gym.guard`) on one rig's samples.
+
+    Call :meth:`reset` with the first period's samples, then per period: ``action = guard.gate(policy
+    action)`` before :meth:`ResidualLoop.step`, and :meth:`update` with the samples at the end of the
+    period (what the next observation is built from). The PD's model (anchors, drum radii) defaults to
+    the one in the model's metadata (``pd_model``); a rig passes its own calibrated model.
+
+    :param spec: the exported model's :class:`RigSpec` (``integral_guard`` true).
+    :param anchors: the PD model's anchors K, H, M, N [m] (4 x 3), the frame of :func:`raw_fields`.
+    :param radii: the PD model's drum radii [m] (3).
+    """
+
+    def __init__(self, spec: RigSpec, anchors: np.ndarray | None = None, radii: np.ndarray | None = None) -> None:
+        from cprd_gym.guard import IntegralGuard
+
+        if not spec.integral_guard:
+            raise ValueError("Guard is for models exported with integral_guard=True (spec.integral_guard is false)")
+        model = spec.extra.get("pd_model", {})
+        self.anchors = np.asarray(model.get("anchors") if anchors is None else anchors, dtype=np.float64)
+        self.radii = np.asarray(model.get("R") if radii is None else radii, dtype=np.float64)
+        if self.anchors.shape != (4, 3) or self.radii.shape != (3,):
+            raise ValueError(
+                f"anchors must be 4 x 3 and radii 3 values, got {self.anchors.shape} and {self.radii.shape}"
+            )
+        self.filters = IntegralGuard(1, spec.agent_period, -1.0 if spec.integral_base_gain > 0 else 0.0)
+
+    @staticmethod
+    def _measurement(p_meas, v_meas, p_ref, theta_dot, saturation):
+        from cprd_gym.guard import Measurement
+
+        p_meas = np.asarray(p_meas, dtype=np.float64).reshape(1, 3)
+        return Measurement(
+            position=p_meas,
+            position_error=p_meas - np.asarray(p_ref, dtype=np.float64).reshape(1, 3),
+            velocity=np.asarray(v_meas, dtype=np.float64).reshape(1, 3),
+            motor_rate=np.asarray(theta_dot, dtype=np.float64).reshape(1, 3),
+            saturation=np.asarray(saturation, dtype=np.float64).reshape(1, 3),
+        )
+
+    def reset(self, p_meas, v_meas, p_ref, theta_dot, saturation) -> None:
+        """A new run: the first period's camera position [m] and velocity [m/s] (with their noise,
+        unclipped), reference [m], encoder motor rates [rad/s] and saturated fractions."""
+        first = self._measurement(p_meas, v_meas, p_ref, theta_dot, saturation)
+        self.filters.reset_with(0, self.anchors, self.radii, first)
+
+    def update(self, p_meas, v_meas, p_ref, theta_dot, saturation) -> None:
+        """The samples at the end of a period (the arguments of :meth:`reset`)."""
+        self.filters.update(self._measurement(p_meas, v_meas, p_ref, theta_dot, saturation))
+
+    @property
+    def holding(self) -> bool:
+        """Whether the integral loop is held now (the env's ``info["integral_guard_holding"]``)."""
+        return bool(self.filters.holding[0])
+
+    def gate(self, action: np.ndarray) -> np.ndarray:
+        """The action the loop gets: the action of gain 0 while held, else the policy's."""
+        if self.holding:
+            return np.full(3, self.filters.off_action)
+        return np.asarray(action, dtype=np.float64).reshape(3)
+
+
 class ResidualLoop:
     """The loop an action drives, per agent period (``cprd_gym.kernel._task_step``, one system).
 
@@ -282,6 +353,9 @@ class ResidualLoop:
             error = np.asarray(observation, dtype=np.float64)[self.pos_error] * self._pos_scale
             if spec.integral_log_range > 0:
                 self._gain = spec.integral_gain * np.exp(spec.integral_log_range * (a - 1.0))
+            elif spec.integral_base_gain > 0:
+                base = spec.integral_base_gain
+                self._gain = np.where(a < 0, base * (1.0 + a), base + (spec.integral_gain - base) * a)
             else:
                 dead = spec.integral_dead_zone
                 self._gain = spec.integral_gain * np.maximum(a - dead, 0.0) / (1.0 - dead)

@@ -141,7 +141,8 @@ class TaskBatch:
         self.integral_slices = resolved.integral_slices
         self.integral_period = self.agent_period / self.integral_slices
         guarded = config.integral_guard and self.action_mode == "integral"
-        self.guard = IntegralGuard(num, self.agent_period) if guarded else None
+        off_action = -1.0 if config.integral_base_gain > 0 else 0.0  # the action of gain 0
+        self.guard = IntegralGuard(num, self.agent_period, off_action) if guarded else None
         self._init_observation(config)
         self._allocate()
         self.cfg = self._packed_cfg(float(config.integral_gain))
@@ -205,6 +206,7 @@ class TaskBatch:
             integral_gain=integral_gain,
             integral_slices=self.integral_slices,
             integral_dead_zone=float(self.config.integral_dead_zone),
+            integral_base_gain=float(self.config.integral_base_gain),
         )
         cfg[CFG["integral_log_range"]] = INTEGRAL_LOG_RANGE if self.integral_map == "log" else 0.0
         return cfg

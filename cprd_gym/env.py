@@ -124,7 +124,7 @@ class CPRDEnv(gym.Env):
     ``gymnasium.make("cprd_gym:CPRD-v0", scenario=..., agent_period=0.01, action_mode="cartesian",
     setpoint_bound=None, voltage_bound=5.0, residual_smoothing=0.03, cartesian_bound=1.0,
     cartesian_rate=0.3, integral_gain=10.0, integral_map="linear", integral_period=None,
-    integral_dead_zone=0.0, integral_guard=False, reward="tracking",
+    integral_dead_zone=0.0, integral_base_gain=0.0, integral_guard=False, reward="tracking",
     reward_weights=None, privileged=False, feedforward=None, randomize=None, observe="full",
     render_mode=None)``; see :class:`cprd_gym.task_config.TaskConfig` for their meaning
     (``feedforward=True`` turns the inner loop into PD + u^o).
@@ -140,9 +140,10 @@ class CPRDEnv(gym.Env):
     * v0: initial release (rigid ropes, the paper's model; ``CPRD-Elastic-v0`` with elastic ropes).
       Additions that leave every existing id's default episodes bit-identical (``tests/test_golden.py``):
       ``integral_map``, ``integral_period`` (the integral loop samples the camera faster than the agent
-      decides), ``integral_dead_zone``, ``integral_guard`` (``info["integral_guard_holding"]``), the
-      ``errors_sat`` / ``errors_context`` observation sets, the training mixture
-      ``CPRD-Mix-v0`` and the ``-Gain`` task ids (``cprd_gym.tasks``); the failure penalty is charged once.
+      decides), ``integral_dead_zone``, ``integral_base_gain``, ``integral_guard``
+      (``info["integral_guard_holding"]``), the ``errors_sat`` / ``errors_context`` observation sets, the
+      training mixture ``CPRD-Mix-v0`` and the ``-Gain`` task ids (``cprd_gym.tasks``); the failure
+      penalty is charged once.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
@@ -161,6 +162,7 @@ class CPRDEnv(gym.Env):
         integral_map: str = "linear",
         integral_period: float | None = None,
         integral_dead_zone: float = 0.0,
+        integral_base_gain: float = 0.0,
         integral_guard: bool = False,
         reward: str = "tracking",
         reward_weights: dict[str, float] | None = None,

@@ -58,9 +58,11 @@ class Measurement(NamedTuple):
 
 
 class IntegralGuard:
-    """The guard's filter state for ``num`` systems stepped every ``agent_period`` seconds."""
+    """The guard's filter state for ``num`` systems stepped every ``agent_period`` seconds; a held
+    system's action becomes ``off_action`` (the action of gain 0: 0, or -1 with a base gain)."""
 
-    def __init__(self, num: int, agent_period: float) -> None:
+    def __init__(self, num: int, agent_period: float, off_action: float = 0.0) -> None:
+        self.off_action = off_action
         self.sway_alpha = agent_period / (SWAY_TAU + agent_period)
         self.saturation_alpha = agent_period / (SATURATION_TAU + agent_period)
         self.sway_sq = np.full((num, 3), SWAY_START**2)
@@ -73,8 +75,12 @@ class IntegralGuard:
 
     def reset(self, i: int, model: CPRDParams, measured: Measurement) -> None:
         """Slot ``i`` starts a new episode under a PD with ``model``; ``measured`` is its first sample."""
-        self.anchors[i] = model.anchors
-        self.radii[i] = model.R
+        self.reset_with(i, np.asarray(model.anchors), np.asarray(model.R), measured)
+
+    def reset_with(self, i: int, anchors: np.ndarray, radii: np.ndarray, measured: Measurement) -> None:
+        """:meth:`reset` with the PD's model given as its anchors (4 x 3) [m] and drum radii (3) [m]."""
+        self.anchors[i] = anchors
+        self.radii[i] = radii
         self.sway_sq[i] = SWAY_START**2
         self.saturation[i] = 0.0
         self.bias[i] = 0.0
@@ -116,5 +122,5 @@ class IntegralGuard:
         return ~self.engaged | (self.sway > SWAY_LIMIT) | saturating
 
     def gate(self, actions: np.ndarray) -> np.ndarray:
-        """The actions with the held systems' set to 0 (gain 0 in the ``integral`` mode's linear map)."""
-        return np.where(self.holding[:, None], 0.0, actions)
+        """The actions with the held systems' set to ``off_action`` (gain 0 in the ``integral`` mode's linear map)."""
+        return np.where(self.holding[:, None], self.off_action, actions)

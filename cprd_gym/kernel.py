@@ -1021,14 +1021,16 @@ CFG, CFG_WIDTH = _layout(
     ("integral_log_range", 1),
     ("integral_slices", 1),
     ("integral_dead_zone", 1),
+    ("integral_base_gain", 1),
 )
 C_MODE, C_ALPHA, C_PERIOD, C_N_SUB, C_NUM, C_SHADOW, C_POS_NOISE, C_VEL_NOISE, C_DURATION, C_PRIVILEGED = (
     _start(CFG, k)
     for k in ("mode", "alpha", "period", "n_sub", "num", "shadow", "pos_noise", "vel_noise", "duration", "privileged")
 )
 C_BOUND, C_WEIGHTS, C_CARTESIAN_RATE = (_start(CFG, k) for k in ("bound", "weights", "cartesian_rate"))
-C_INTEGRAL_GAIN, C_INTEGRAL_LOG_RANGE, C_INTEGRAL_SLICES, C_INTEGRAL_DEAD_ZONE = (
-    _start(CFG, k) for k in ("integral_gain", "integral_log_range", "integral_slices", "integral_dead_zone")
+C_INTEGRAL_GAIN, C_INTEGRAL_LOG_RANGE, C_INTEGRAL_SLICES, C_INTEGRAL_DEAD_ZONE, C_INTEGRAL_BASE_GAIN = (
+    _start(CFG, k)
+    for k in ("integral_gain", "integral_log_range", "integral_slices", "integral_dead_zone", "integral_base_gain")
 )
 # reward weights inside cfg's "weights" block (RewardWeights' field order)
 C_W_TRACKING, C_W_ERROR_SCALE, C_W_EFFORT, C_W_RATE, C_W_SATURATION, C_W_FAILURE = (C_WEIGHTS + j for j in range(6))
@@ -1107,9 +1109,15 @@ def _apply_actions(actions, mem, cfg, obs, clipped):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _integral_gain(cfg, a):
-    """Gain [1/s] of the ``integral`` mode for a clipped action a (linear map with a dead zone, or log map)."""
+    """Gain [1/s] of the ``integral`` mode for a clipped action a (linear map with a dead zone or a base
+    gain, or log map)."""
     if cfg[C_INTEGRAL_LOG_RANGE] > 0.0:  # log map: k = integral_gain exp(range (a - 1)), no dead zone
         return cfg[C_INTEGRAL_GAIN] * math.exp(cfg[C_INTEGRAL_LOG_RANGE] * (a - 1.0))
+    base = cfg[C_INTEGRAL_BASE_GAIN]
+    if base > 0.0:  # k = base at a = 0, 0 at a = -1, integral_gain at a = 1, linear in between
+        if a < 0.0:
+            return base * (1.0 + a)
+        return base + (cfg[C_INTEGRAL_GAIN] - base) * a
     dead = cfg[C_INTEGRAL_DEAD_ZONE]
     if dead > 0.0:  # k = 0 for a <= dead, then linear up to integral_gain at a = 1
         return cfg[C_INTEGRAL_GAIN] * max(a - dead, 0.0) / (1.0 - dead)

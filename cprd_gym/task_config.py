@@ -122,6 +122,11 @@ class TaskConfig:
         k = integral_gain * max(a - integral_dead_zone, 0) / (1 - integral_dead_zone), in [0, 1). A
         wide exact-zero region makes "no integral action" a range of outputs rather than a point, so a
         policy need not hit 0 precisely to leave a scenario where integral action hurts alone.
+    :param integral_base_gain: with the ``"linear"`` map, the gain at a = 0 [1/s], in [0,
+        integral_gain): k = integral_base_gain * (1 + a) for a < 0 and integral_base_gain +
+        (integral_gain - integral_base_gain) * a for a >= 0, so a zero action is the classical
+        PD(+FF)+I loop of that gain (guarded with ``integral_guard``) and a = -1 switches it off; 0 (the
+        default) keeps the map above. Excludes ``integral_dead_zone``.
     :param integral_period: sampling period of the ``integral`` mode's loop [s]; None: the agent
         period. With a shorter one the agent still chooses the gain once per agent period, and the
         loop integrates the camera error sampled every ``integral_period`` under that gain (each
@@ -156,6 +161,7 @@ class TaskConfig:
     integral_map: str = "linear"
     integral_period: float | None = None
     integral_dead_zone: float = 0.0
+    integral_base_gain: float = 0.0
     integral_guard: bool = False
     reward: str = "tracking"
     reward_weights: dict[str, float] | None = None
@@ -205,6 +211,13 @@ class TaskConfig:
             raise ValueError(f"integral_dead_zone must be a number in [0, 1), got {self.integral_dead_zone!r}")
         if self.integral_dead_zone > 0 and self.integral_map != "linear":
             raise ValueError(f"integral_dead_zone needs integral_map='linear', got {self.integral_map!r}")
+        base = self.integral_base_gain
+        if not (is_finite_number(base) and 0.0 <= base < float(self.integral_gain)):
+            raise ValueError(
+                f"integral_base_gain must be a number in [0, integral_gain = {self.integral_gain}), got {base!r}"
+            )
+        if base > 0 and (self.integral_map != "linear" or self.integral_dead_zone > 0):
+            raise ValueError("integral_base_gain needs integral_map='linear' and integral_dead_zone=0")
         if self.integral_guard and self.integral_map != "linear":
             raise ValueError(
                 f"integral_guard needs integral_map='linear' (a gain of exactly 0), got {self.integral_map!r}"

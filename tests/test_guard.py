@@ -82,9 +82,19 @@ def test_bad_guard_arguments_name_the_parameter():
         gym.make("CPRD-v0", **{**GUARDED, "integral_map": "log"})
 
 
-def test_export_refuses_a_guarded_model():
-    from agents.benchmark import Controller
-    from agents.export import rig_metadata
-
-    with pytest.raises(ValueError, match="integral_guard=True: agents.rig does not implement"):
-        rig_metadata(Controller("guarded", None, dict(GUARDED)), "CPRD-v0")
+def test_a_base_gain_makes_zero_action_the_guarded_loop_of_that_gain():
+    """integral_base_gain b: a = 0 is the loop of gain b (the linear map's a = b / integral_gain, to the
+    float32 action's rounding), a = -1 gain 0 (what the guard applies while it holds), a = 1 integral_gain."""
+    based = {**GUARDED, "integral_base_gain": 7.0}
+    for based_action, plain_action in ((0.0, 0.7), (1.0, 1.0), (-1.0, 0.0)):
+        with_base = rollout("CPRD-v0", based, based_action, 120)
+        plain = rollout("CPRD-v0", GUARDED, plain_action, 120)
+        for (_, residual_b, held_b), (_, residual_p, held_p) in zip(with_base, plain, strict=True):
+            np.testing.assert_allclose(residual_b, residual_p, rtol=0, atol=1e-9)
+            assert held_b == held_p
+    assert any(not held for *_, held in with_base) and any(held for *_, held in with_base)
+    assert TaskBatch("default", 1, **based).guard.off_action == -1.0
+    with pytest.raises(ValueError, match="integral_base_gain must be a number in"):
+        gym.make("CPRD-v0", **{**GUARDED, "integral_base_gain": 10.0})
+    with pytest.raises(ValueError, match="integral_base_gain needs integral_map='linear' and integral_dead_zone=0"):
+        gym.make("CPRD-v0", **{**based, "integral_dead_zone": 0.2})

@@ -228,42 +228,64 @@ def model_jacobian(env) -> np.ndarray:
     return jacobian(task.aux[0, AUX["p_ref"]], ep.controller.model or ep.plant, coupled=True)
 
 
-def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int, camera=None) -> int:
+def guard_samples(env) -> tuple[np.ndarray, ...]:
+    """What :class:`agents.rig.Guard` reads, from the env's internals: camera position and velocity (noisy),
+    reference, encoder motor rates, saturated fractions."""
+    from cprd_gym.kernel import AUX, STATE
+
+    task = env.unwrapped.task
+    st, ax = task.states[0], task.aux[0]
+    noise = task.noise[0, min(int(task.steps[0]), task.noise.shape[1] - 1)]
+    return (st[STATE["p"]] + noise[:3], st[STATE["pd"]] + noise[3:], ax[AUX["p_ref"]], ax[AUX["theta_dot"]],
+            ax[AUX["sat_frac"]])  # fmt: skip
+
+
+def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int, camera=None, guard=None) -> list:
     """One episode: the rig builds each observation and runs the loop; both must match the env. With an
     integral loop faster than the agent, ``camera`` (the same noise-free env at the loop's period, holding
-    each action) gives the camera samples inside each agent period."""
-    obs_env, _ = env.reset(seed=seed)
+    each action, without a guard) gives the camera samples inside each agent period. With ``guard`` (a
+    :class:`agents.rig.Guard`) the rig gates each action as the env does. Returns the guard's holding
+    state before each step (None without a guard)."""
+    obs_env, info = env.reset(seed=seed)
     if camera is not None:
         camera.reset(seed=seed)
     task = env.unwrapped.task
     loop.reset()
+    if guard is not None:
+        guard.reset(*guard_samples(env))
     context = rig.ContextFilter(spec) if "error_trend" in [f["name"] for f in spec.fields] else None
     fields = env_fields(env)
     fields |= context.reset(fields["pos_error"]) if context else {}
-    done, steps = False, 0
+    done, held = False, []
     while not done:
         obs = rig.build_observation(fields, spec)
         np.testing.assert_allclose(obs, obs_env, atol=2e-6, rtol=0)
         action = policy(obs)
+        held.append(None if guard is None else guard.holding)
+        if guard is not None:
+            assert guard.holding == info["integral_guard_holding"]
+        applied = action if guard is None else guard.gate(action)  # the env gates its own
         jac = model_jacobian(env) if spec.action_mode in ("integral", "cartesian") else None
-        loop.step(action, obs, jac)
+        loop.step(applied, obs, jac)
         if camera is not None:
             for _ in range(spec.integral_samples - 1):
-                camera.step(action)
+                camera.step(applied)
                 loop.integrate(env_fields(camera)["pos_error"], model_jacobian(camera))
-            camera.step(action)
-        obs_env, _, terminated, truncated, _ = env.step(action)
+            camera.step(applied)
+        obs_env, _, terminated, truncated, info = env.step(action)
         done = terminated or truncated
+        if guard is not None:
+            guard.update(*guard_samples(env))
         fields = env_fields(env)
         fields |= context.update(fields["pos_error"]) if context else {}
         np.testing.assert_allclose(loop.residual, task.residual[0], atol=1e-9, rtol=0)
         if spec.action_mode == "voltage":
             np.testing.assert_allclose(loop.voltage_offset, task.du[0], atol=1e-9, rtol=0)
-        else:
-            np.testing.assert_allclose(loop.ramp_start, task.dth[0], atol=1e-9, rtol=0)
+        else:  # the ramp's start accumulates rounding over the episode: to its size
+            size = max(1.0, float(np.abs(task.dth[0]).max()))
+            np.testing.assert_allclose(loop.ramp_start, task.dth[0], atol=1e-8 * size, rtol=0)
             np.testing.assert_allclose(loop.ramp_rate, task.dth_rate[0], atol=1e-7, rtol=0)
-        steps += 1
-    return steps
+    return held
 
 
 def test_rig_loop_driven_by_the_onnx_file_reproduces_the_env_episode(run_dir, onnx_file):
@@ -278,7 +300,7 @@ def test_rig_loop_driven_by_the_onnx_file_reproduces_the_env_episode(run_dir, on
     # with an integral loop faster than the decisions, the camera samples between come from a faster twin
     twin = {**ctrl.env_kwargs, "agent_period": spec.ramp_period}
     camera = gym.make(SCENARIO, **twin) if spec.integral_samples > 1 else None
-    steps = drive(env, rig.ResidualLoop(spec), spec, policy, seed=7, camera=camera)
+    steps = len(drive(env, rig.ResidualLoop(spec), spec, policy, seed=7, camera=camera))
     assert steps == 80 and np.abs(env.unwrapped.task.residual[0]).max() > 1e-6  # the residual moved
 
 
@@ -294,7 +316,38 @@ def test_rig_loop_other_action_modes(mode):
     rng = np.random.default_rng(0)
     env = gym.make("CPRD-v0", **kwargs)
     env.unwrapped.task.max_steps = 60
-    assert drive(env, rig.ResidualLoop(spec), spec, lambda obs: rng.uniform(-1.2, 1.2, 3), seed=1) == 60
+    assert len(drive(env, rig.ResidualLoop(spec), spec, lambda obs: rng.uniform(-1.2, 1.2, 3), seed=1)) == 60
+
+
+@pytest.mark.parametrize(
+    ("scenario", "integral_period", "base_gain"), [("CPRD-v0", None, 0.0), ("CPRD-Paper2-v0", 0.01, 7.0)]
+)
+def test_rig_guard_gates_the_loop_as_the_env_does(scenario, integral_period, base_gain):
+    """A guarded model's metadata states the guard; :class:`agents.rig.Guard` on the rig's samples holds
+    and releases the loop at the env's steps, so the residual stays the env's (Paper2: noise-free, with
+    the loop at 10 ms under 50 ms decisions and a base gain, as the default formulation)."""
+    from cprd_gym import guard as env_guard
+
+    kwargs = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05, "feedforward": True,
+              "integral_period": integral_period, "integral_guard": True, "integral_base_gain": base_gain}  # fmt: skip
+    meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), scenario)
+    spec = rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in meta.items()})
+    assert spec.integral_guard and meta["action"]["guard"]["engage_limit_m"] == env_guard.ENGAGE_LIMIT
+    env = gym.make(scenario, **kwargs)
+    env.unwrapped.task.max_steps = 80
+    camera = None
+    if spec.integral_samples > 1:
+        camera = gym.make(scenario, **{**kwargs, "agent_period": spec.ramp_period, "integral_guard": False})
+    assert spec.integral_base_gain == base_gain
+    rng = np.random.default_rng(2)
+    low = -0.7 if base_gain > 0 else 0.3  # with a base gain, negative actions lower it
+    held = drive(env, rig.ResidualLoop(spec), spec, lambda obs: rng.uniform(low, 1.0, 3), seed=1, camera=camera,
+                 guard=rig.Guard(spec))  # fmt: skip
+    assert len(held) == 80 and held[0] and not all(held)  # held from reset, then released
+    assert np.abs(env.unwrapped.task.residual[0]).max() > 1e-6
+    with pytest.raises(ValueError, match="Guard is for models exported with integral_guard=True"):
+        rig.Guard(rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in export.rig_metadata(
+            Controller("x", PDPolicy(), {**kwargs, "integral_guard": False}), scenario).items()}))  # fmt: skip
 
 
 def test_rig_loop_and_context_filter_reproduce_the_default_formulation():
