@@ -19,6 +19,8 @@ default:
     action_mode: integral
     observe: errors_context
     agent_period: 0.05
+    integral_period: 0.01
+    integral_guard: true
     feedforward: true
     reward: pd_relative
     reward_weights:

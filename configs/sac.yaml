@@ -24,7 +24,9 @@ default:
   env_kwargs:            # = cprd_gym.tasks.DEFAULT_FORMULATION (a test keeps them equal)
     action_mode: integral  # the action is the gain (>= 0) of a Cartesian integral loop: bounded damage
     observe: errors_context  # errors, saturation and the camera error's trend and roughness (bias vs noise)
-    agent_period: 0.05     # 20 Hz decisions
+    agent_period: 0.05     # 20 Hz decisions ...
+    integral_period: 0.01  # ... of the gain of a loop that samples the camera at 100 Hz (as the classical PD+I)
+    integral_guard: true   # held until a bias shows, and while the camera sees sway or the motors saturate
     feedforward: true      # the base controller is PD + u^o, which is at most PD's error everywhere
     reward: pd_relative    # reward = log(e_base / e) per step (error_scale 0.2 mm): scale-free, so a
     reward_weights:        # 2x worse on a 0.5 mm scenario costs as much as 2x better on a 10 mm one

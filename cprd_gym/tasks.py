@@ -4,7 +4,9 @@ The scenario ids (``CPRD-v0`` ...) keep the env's own defaults (PD inner loop, `
 mode, 10 ms, full observation), on which ``agents.benchmark`` evaluates every controller with the
 arguments that controller declares. The **default training formulation** of ``configs/sac.yaml``
 (``DEFAULT_FORMULATION``: integral action with the gain as the action on top of PD + feedforward, the
-``errors_context`` observation, 50 ms agent period, reward relative to that PD + feedforward) is
+loop sampling the camera every 10 ms under the gain chosen every 50 ms and held by the runtime guard
+where it would hurt (``cprd_gym.guard``), the ``errors_context`` observation, reward relative to that
+PD + feedforward) is
 registered as its own ids: ``CPRD-Mix-v0`` (the training mixture) and, per benchmark scenario,
 ``TASK_IDS`` (``CPRD-Gain-v0``, ``CPRD-Paper1-Gain-v0`` ...). A zero action there is PD + u^o.
 """
@@ -17,6 +19,8 @@ DEFAULT_FORMULATION: dict[str, Any] = {
     "action_mode": "integral",
     "observe": "errors_context",
     "agent_period": 0.05,
+    "integral_period": 0.01,
+    "integral_guard": True,
     "feedforward": True,
     "reward": "pd_relative",
     "reward_weights": {"error_scale": 0.0002},

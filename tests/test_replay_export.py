@@ -278,7 +278,7 @@ def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int, cam
             guard.update(*guard_samples(env))
         fields = env_fields(env)
         fields |= context.update(fields["pos_error"]) if context else {}
-        np.testing.assert_allclose(loop.residual, task.residual[0], atol=1e-9, rtol=0)
+        np.testing.assert_allclose(loop.residual, task.residual[0], atol=1e-8, rtol=0)  # of the bound: |residual| <= 1
         if spec.action_mode == "voltage":
             np.testing.assert_allclose(loop.voltage_offset, task.du[0], atol=1e-9, rtol=0)
         else:  # the ramp's start accumulates rounding over the episode: to its size
@@ -296,12 +296,14 @@ def test_rig_loop_driven_by_the_onnx_file_reproduces_the_env_episode(run_dir, on
     def policy(obs):
         return sess.run(None, {"observation": obs[None]})[0][0]
 
-    env = gym.make(SCENARIO, **ctrl.env_kwargs)
+    assert spec.integral_guard  # the default formulation: the rig runs the guard
+    # on Paper2 (noise-free like Paper1, trained on), where the guard lets the loop act
+    env = gym.make("CPRD-Paper2-v0", **ctrl.env_kwargs)
     # with an integral loop faster than the decisions, the camera samples between come from a faster twin
-    twin = {**ctrl.env_kwargs, "agent_period": spec.ramp_period}
-    camera = gym.make(SCENARIO, **twin) if spec.integral_samples > 1 else None
-    steps = len(drive(env, rig.ResidualLoop(spec), spec, policy, seed=7, camera=camera))
-    assert steps == 80 and np.abs(env.unwrapped.task.residual[0]).max() > 1e-6  # the residual moved
+    twin = {**ctrl.env_kwargs, "agent_period": spec.ramp_period, "integral_guard": False}
+    camera = gym.make("CPRD-Paper2-v0", **twin) if spec.integral_samples > 1 else None
+    held = drive(env, rig.ResidualLoop(spec), spec, policy, seed=7, camera=camera, guard=rig.Guard(spec))
+    assert len(held) == 80 and not all(held) and np.abs(env.unwrapped.task.residual[0]).max() > 1e-6
 
 
 @pytest.mark.parametrize("mode", ["cartesian", "setpoint", "voltage"])
