@@ -1,4 +1,5 @@
-"""What a real rig runs around an exported residual policy (numpy only; no cprd_gym, no torch).
+"""What a real rig runs around an exported residual policy (numpy, no torch; the context filter and the
+guard reuse the env's own code, ``cprd_gym.core.CONTEXT_TAU`` and ``cprd_gym.guard``, so cprd_gym is needed).
 
 The ONNX file written by ``python -m agents.export`` maps one observation (float32, shape (1, n)) to
 one action (float32, shape (1, 3), in [-1, 1]); observation normalisation is inside it. Around it,
