@@ -3,7 +3,9 @@
 Run ``python -m cprd_gym.bench``. It compiles ``shared/bench/limit.c`` with
 ``gcc -O2 -march=native`` in the same invocation, runs it, and prints ns per 10 kHz substep for one
 system, per system in a batch of 64, a pure-numpy loop of the same model, the same two kernel figures
-with elastic ropes, and the ratios to C.
+with elastic ropes, and the ratios to C. The kernel figures run in rounds, each round timing the C loop
+and then every kernel figure back to back; a ratio is taken within a round (best and median over the
+rounds), since this VM's speed drifts by up to 2x within minutes.
 """
 
 from __future__ import annotations
@@ -37,21 +39,55 @@ def find_limit_c() -> Path | None:
     return next((c for c in candidates if c.is_file()), None)
 
 
+class CLoop:
+    """``limit.c`` compiled once; each :meth:`run` times one invocation (ns per substep)."""
+
+    def __init__(self, exe: Path, tmp: tempfile.TemporaryDirectory) -> None:
+        self.exe, self._tmp = exe, tmp
+
+    @classmethod
+    def build(cls, source: Path | None = None) -> CLoop | None:
+        """Compile the C loop; None without gcc or the source."""
+        source = source or find_limit_c()
+        if source is None or shutil.which("gcc") is None:
+            return None
+        tmp = tempfile.TemporaryDirectory()
+        exe = Path(tmp.name) / "limit"
+        subprocess.run(["gcc", "-O2", "-march=native", str(source), "-o", str(exe), "-lm"], check=True)
+        return cls(exe, tmp)
+
+    def run(self) -> float:
+        out = subprocess.run([str(self.exe)], check=True, capture_output=True, text=True).stdout
+        match = re.search(r"([0-9.]+) ns/substep", out)
+        if not match:
+            raise RuntimeError(f"limit.c printed no timing: {out!r}")
+        return float(match.group(1))
+
+
 def c_limit_ns(source: Path | None = None, repeats: int = 3) -> float | None:
     """Compile and run the C loop (best of ``repeats``); ns per substep, or None without gcc or source."""
-    source = source or find_limit_c()
-    if source is None or shutil.which("gcc") is None:
-        return None
-    with tempfile.TemporaryDirectory() as tmp:
-        exe = Path(tmp) / "limit"
-        subprocess.run(["gcc", "-O2", "-march=native", str(source), "-o", str(exe), "-lm"], check=True)
-        times = []
-        for _ in range(repeats):
-            out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout
-            match = re.search(r"([0-9.]+) ns/substep", out)
-            if match:
-                times.append(float(match.group(1)))
-    return min(times) if times else None
+    loop = CLoop.build(source)
+    return None if loop is None else min(loop.run() for _ in range(repeats))
+
+
+def paired_rounds(loop: CLoop | None, measures: dict[str, object], rounds: int) -> dict[str, tuple[float, ...]]:
+    """Per name: the best time over ``rounds`` and, with the C loop, the best and the median of the
+    per-round ratio, each round timing C and then every measure back to back. This VM's speed drifts
+    within minutes, so a ratio is only taken between timings of one round."""
+    times: dict[str, list[float]] = {name: [] for name in measures}
+    ratios: dict[str, list[float]] = {name: [] for name in measures}
+    for _ in range(rounds):
+        c_ns = loop.run() if loop is not None else None
+        for name, measure in measures.items():
+            ns = measure()
+            times[name].append(ns)
+            if c_ns:
+                ratios[name].append(ns / c_ns)
+    out = {}
+    for name in measures:
+        best = min(times[name])
+        out[name] = (best, min(ratios[name]), float(np.median(ratios[name]))) if ratios[name] else (best,)
+    return out
 
 
 def _system(params: CPRDParams):
@@ -146,29 +182,37 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
     print(f"{time.strftime('%Y-%m-%d %H:%M:%S %Z')}, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     params = CPRDParams(u_max=48.0)  # the C loop's limit, so that neither saturates differently
-    c_ns = c_limit_ns(repeats=args.repeats)
+    loop = CLoop.build()
     n, r = args.substeps, args.repeats
-    single, batch = kernel_single_ns(params, total=n, repeats=r), kernel_batch_ns(params, total=n, repeats=r)
-    rows = [
-        ("kernel, 1 system, 100 substeps/call", single),
-        ("kernel, batch of 64, per system", batch),
-        ("pure numpy loop", numpy_loop_ns(params)),
-    ]
     elastic = params.replace(rope_model="elastic", load_share=1.0)
-    rows += [
-        ("elastic ropes, 1 system, 100 substeps/call", kernel_single_ns(elastic, total=n, repeats=r)),
-        ("elastic ropes, batch of 64, per system", kernel_batch_ns(elastic, total=n, repeats=r)),
-    ]
+    measures = {  # each round: a fresh system, n / r substeps (the same stretch of simulated time every round)
+        "kernel, 1 system, 100 substeps/call": lambda: kernel_single_ns(params, total=n // r, repeats=1),
+        "kernel, batch of 64, per system": lambda: kernel_batch_ns(params, total=n // r, repeats=1),
+        "elastic ropes, 1 system, 100 substeps/call": lambda: kernel_single_ns(elastic, total=n // r, repeats=1),
+        "elastic ropes, batch of 64, per system": lambda: kernel_batch_ns(elastic, total=n // r, repeats=1),
+    }
+    results = paired_rounds(loop, measures, r)
+    numpy_ns = numpy_loop_ns(params)
+    c_ns = loop.run() if loop is not None else None  # for the numpy loop and the env figures, timed next
     print(
         f"C limit (gcc -O2 -march=native): {c_ns:.1f} ns/substep"
         if c_ns
         else "C limit: unavailable (no gcc or limit.c)"
     )
-    print(f"{'what':45s} {'ns/substep':>12s} {'x C':>8s}")
-    for name, ns in rows:
-        ratio = f"{ns / c_ns:8.2f}" if c_ns else "     n/a"
-        print(f"{name:45s} {ns:12.1f} {ratio}")
-    ratios = {"kernel, 1 system": single / c_ns, "kernel, batch of 64": batch / c_ns} if c_ns else {}
+    print(
+        f"{'what':45s} {'ns/substep':>12s} {'x C best':>9s} {'x C median':>11s}  (ratios within one round, {r} rounds)"
+    )
+    for name, (ns, *ratio) in results.items():
+        cols = f"{ratio[0]:9.2f} {ratio[1]:11.2f}" if ratio else f"{'n/a':>9s} {'n/a':>11s}"
+        print(f"{name:45s} {ns:12.1f} {cols}")
+    numpy_ratio = f"{numpy_ns / c_ns:9.2f}" if c_ns else f"{'n/a':>9s}"
+    print(f"{'pure numpy loop':45s} {numpy_ns:12.1f} {numpy_ratio}")
+    ratios = {}
+    if loop is not None:
+        ratios = {
+            "kernel, 1 system": results["kernel, 1 system, 100 substeps/call"][1],
+            "kernel, batch of 64": results["kernel, batch of 64, per system"][1],
+        }
     if not args.no_env:
         from .env_bench import print_env_bench
 
