@@ -27,7 +27,7 @@ SCENARIO = "CPRD-Paper1-v0"  # 4 s episodes
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory) -> Path:
-    """A tiny SAC run in the default formulation (integral mode, errors set, 50 ms period), with
+    """A tiny SAC run in the default formulation (integral mode, 50 ms decisions, 10 ms loop, guard), with
     VecNormalize and a non-zero initial policy, so that its deterministic actions vary."""
     root = tmp_path_factory.mktemp("runs")
     args = [
@@ -327,7 +327,7 @@ def test_rig_loop_other_action_modes(mode):
 def test_rig_guard_gates_the_loop_as_the_env_does(scenario, integral_period, base_gain):
     """A guarded model's metadata states the guard; :class:`agents.rig.Guard` on the rig's samples holds
     and releases the loop at the env's steps, so the residual stays the env's (Paper2: noise-free, with
-    the loop at 10 ms under 50 ms decisions and a base gain, as the default formulation)."""
+    the loop at 10 ms under 50 ms decisions as in the default formulation, plus a base gain)."""
     from cprd_gym import guard as env_guard
 
     kwargs = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05, "feedforward": True,
