@@ -17,6 +17,7 @@ import shutil
 import subprocess
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -70,7 +71,9 @@ def c_limit_ns(source: Path | None = None, repeats: int = 3) -> float | None:
     return None if loop is None else min(loop.run() for _ in range(repeats))
 
 
-def paired_rounds(loop: CLoop | None, measures: dict[str, object], rounds: int) -> dict[str, tuple[float, ...]]:
+def paired_rounds(
+    loop: CLoop | None, measures: dict[str, Callable[[], float]], rounds: int
+) -> dict[str, tuple[float, ...]]:
     """Per name: the best time over ``rounds`` and, with the C loop, the best and the median of the
     per-round ratio, each round timing C and then every measure back to back. This VM's speed drifts
     within minutes, so a ratio is only taken between timings of one round."""
