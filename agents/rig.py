@@ -262,7 +262,7 @@ class Guard:
             raise ValueError(
                 f"anchors must be 4 x 3 and radii 3 values, got {self.anchors.shape} and {self.radii.shape}"
             )
-        self.filters = IntegralGuard(1, spec.agent_period, -1.0 if spec.integral_base_gain > 0 else 0.0)
+        self.filters = IntegralGuard(1, spec.agent_period, spec.integral_base_gain)
 
     @staticmethod
     def _measurement(p_meas, v_meas, p_ref, theta_dot, saturation):

@@ -107,51 +107,36 @@ def _check_ok(state: np.ndarray) -> None:
         raise RuntimeError("benchmark system left the safe state: its timings would be wrong")
 
 
-def _best_of(repeats: int, measure) -> float:
-    """Smallest of several timings: the least disturbed by other load on a shared machine."""
-    return min(measure() for _ in range(repeats))
-
-
-def kernel_single_ns(
-    params: CPRDParams, substeps_per_call: int = 100, total: int = 2_000_000, repeats: int = 3
-) -> float:
+def kernel_single_ns(params: CPRDParams, substeps_per_call: int = 100, total: int = 2_000_000) -> float:
+    """ns per substep of one fresh system over ``total`` substeps (one timing)."""
     s = _system(params)
     z = np.zeros(3)
     log = np.empty((0, K.NLOG))
     args = (s.state, s.plant, s.ctrl, s.traj, s.spec, s.gust, z, z, z)
     K.advance(*args, 1, s.aux, log, 1)  # compile / warm up
-    calls = max(1, total // (substeps_per_call * repeats))
-
-    def measure() -> float:
-        t0 = time.perf_counter()
-        for _ in range(calls):
-            K.advance(*args, substeps_per_call, s.aux, log, 1)
-        return (time.perf_counter() - t0) / (calls * substeps_per_call) * 1e9
-
-    best = _best_of(repeats, measure)
+    calls = max(1, total // substeps_per_call)
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        K.advance(*args, substeps_per_call, s.aux, log, 1)
+    ns = (time.perf_counter() - t0) / (calls * substeps_per_call) * 1e9
     _check_ok(s.state)
-    return best
+    return ns
 
 
-def kernel_batch_ns(
-    params: CPRDParams, batch: int = 64, substeps_per_call: int = 100, total: int = 2_000_000, repeats: int = 3
-) -> float:
+def kernel_batch_ns(params: CPRDParams, batch: int = 64, substeps_per_call: int = 100, total: int = 2_000_000) -> float:
+    """ns per substep and system of ``batch`` fresh systems over ``total`` substeps in all (one timing)."""
     systems = [_system(params) for _ in range(batch)]
     arrays = [np.stack([getattr(s, a) for s in systems]) for a in ("state", "plant", "ctrl", "traj", "spec", "gust")]
     zero = np.zeros((batch, 3))
     aux = np.zeros((batch, K.NA))
     K.advance_batch(*arrays, zero, zero, zero, 1, aux)
-    calls = max(1, total // (substeps_per_call * batch * repeats))
-
-    def measure() -> float:
-        t0 = time.perf_counter()
-        for _ in range(calls):
-            K.advance_batch(*arrays, zero, zero, zero, substeps_per_call, aux)
-        return (time.perf_counter() - t0) / (calls * substeps_per_call * batch) * 1e9
-
-    best = _best_of(repeats, measure)
+    calls = max(1, total // (substeps_per_call * batch))
+    t0 = time.perf_counter()
+    for _ in range(calls):
+        K.advance_batch(*arrays, zero, zero, zero, substeps_per_call, aux)
+    ns = (time.perf_counter() - t0) / (calls * substeps_per_call * batch) * 1e9
     _check_ok(arrays[0])
-    return best
+    return ns
 
 
 def numpy_loop_ns(params: CPRDParams, substeps: int = 2000) -> float:
@@ -189,10 +174,10 @@ def main(argv: list[str] | None = None) -> None:
     n, r = args.substeps, args.repeats
     elastic = params.replace(rope_model="elastic", load_share=1.0)
     measures = {  # each round: a fresh system, n / r substeps (the same stretch of simulated time every round)
-        "kernel, 1 system, 100 substeps/call": lambda: kernel_single_ns(params, total=n // r, repeats=1),
-        "kernel, batch of 64, per system": lambda: kernel_batch_ns(params, total=n // r, repeats=1),
-        "elastic ropes, 1 system, 100 substeps/call": lambda: kernel_single_ns(elastic, total=n // r, repeats=1),
-        "elastic ropes, batch of 64, per system": lambda: kernel_batch_ns(elastic, total=n // r, repeats=1),
+        "kernel, 1 system, 100 substeps/call": lambda: kernel_single_ns(params, total=n // r),
+        "kernel, batch of 64, per system": lambda: kernel_batch_ns(params, total=n // r),
+        "elastic ropes, 1 system, 100 substeps/call": lambda: kernel_single_ns(elastic, total=n // r),
+        "elastic ropes, batch of 64, per system": lambda: kernel_batch_ns(elastic, total=n // r),
     }
     results = paired_rounds(loop, measures, r)
     numpy_ns = numpy_loop_ns(params)

@@ -141,8 +141,7 @@ class TaskBatch:
         self.integral_slices = resolved.integral_slices
         self.integral_period = self.agent_period / self.integral_slices
         guarded = config.integral_guard and self.action_mode == "integral"
-        off_action = -1.0 if config.integral_base_gain > 0 else 0.0  # the action of gain 0
-        self.guard = IntegralGuard(num, self.agent_period, off_action) if guarded else None
+        self.guard = IntegralGuard(num, self.agent_period, config.integral_base_gain) if guarded else None
         self._init_observation(config)
         self._allocate()
         self.cfg = self._packed_cfg(float(config.integral_gain))

@@ -59,10 +59,11 @@ class Measurement(NamedTuple):
 
 class IntegralGuard:
     """The guard's filter state for ``num`` systems stepped every ``agent_period`` seconds; a held
-    system's action becomes ``off_action`` (the action of gain 0: 0, or -1 with a base gain)."""
+    system's action becomes ``off_action``, the action of gain 0 in the ``integral`` mode's linear map
+    (0, or -1 with an ``integral_base_gain``)."""
 
-    def __init__(self, num: int, agent_period: float, off_action: float = 0.0) -> None:
-        self.off_action = off_action
+    def __init__(self, num: int, agent_period: float, integral_base_gain: float = 0.0) -> None:
+        self.off_action = -1.0 if integral_base_gain > 0 else 0.0
         self.sway_alpha = agent_period / (SWAY_TAU + agent_period)
         self.saturation_alpha = agent_period / (SATURATION_TAU + agent_period)
         self.sway_sq = np.full((num, 3), SWAY_START**2)

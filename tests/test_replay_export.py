@@ -189,18 +189,18 @@ def test_onnx_metadata_states_the_rig_conventions(run_dir, onnx_file):
 
 def env_fields(env) -> dict[str, np.ndarray]:
     """:func:`agents.rig.raw_fields` from the env's internals, as a rig would measure them."""
-    from cprd_gym.kernel import AUX
+    from cprd_gym.kernel import AUX, S_STEP
 
     task = env.unwrapped.task
     st, ax = task.states[0], task.aux[0]
     ep = task.episodes[0]
-    step = min(int(task.steps[0]), task.noise.shape[1] - 1)
-    t = float(st[9] * task.scenario.params.dt)
+    t = float(st[S_STEP] * task.scenario.params.dt)
     near, far = (ep.trajectory(np.array([t + h]))[0][0] for h in (0.1, 0.3))
     prm = ep.plant
+    p_meas, v_meas, *_ = guard_samples(env)
     return rig.raw_fields(
-        p_meas=st[0:3] + task.noise[0, step, 0:3],
-        v_meas=st[3:6] + task.noise[0, step, 3:6],
+        p_meas=p_meas,
+        v_meas=v_meas,
         p_ref=ax[AUX["p_ref"]],
         v_ref=ax[AUX["pd_ref"]],
         p_ref_near=near,
