@@ -126,7 +126,7 @@ def load_config(algo: str, env_id: str, path: Path | None, overrides: list[str])
 def resolve_config(args: argparse.Namespace, env_id: str) -> tuple[dict[str, Any], list[str]]:
     """The validated config with the command-line overrides and defaults; and its warnings."""
     from agents.schema import validate_config
-    from cprd_gym.core import task_from_env_kwargs
+    from cprd_gym.task.batch import task_from_env_kwargs
 
     config = load_config(args.algo, env_id, args.config, args.set)
     if args.timesteps is not None:
@@ -138,7 +138,7 @@ def resolve_config(args: argparse.Namespace, env_id: str) -> tuple[dict[str, Any
     warnings = validate_config(args.algo, config)
     import gymnasium as gym
 
-    from cprd_gym.mixture import MIXTURES
+    from cprd_gym.envs.mixture import MIXTURES
 
     members = MIXTURES.get(env_id, (env_id,))
     if config.get("best_by") == "members" and env_id not in MIXTURES:
@@ -334,8 +334,8 @@ def build_envs(env_id: str, algo: str, seed: int, config: dict[str, Any]):
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from agents.persist import task_record
-    from cprd_gym.mixture import MIXTURES
-    from cprd_gym.vector import make_sb3_vec_env
+    from cprd_gym.envs.mixture import MIXTURES
+    from cprd_gym.envs.vector import make_sb3_vec_env
 
     # a task or mixture id is registered with its formulation: resolve it here, so that config.yaml and the
     # task every saved model carries state what the model was trained with
@@ -458,7 +458,7 @@ def train_and_report(args, model, config, callbacks, run_dir: Path, task: dict, 
 
 
 def final_benchmark(run_dir: Path, episodes: int) -> int:
-    from agents.benchmark import default_controllers, load_model, run_benchmark
+    from agents.evaluation import default_controllers, load_model, run_benchmark
     from agents.persist import UnitError, verify_unit
 
     chosen = run_dir / "final_model.zip"

@@ -92,7 +92,7 @@ class TrackingEvalCallback(EvalCallback):
 
     :param env_kwargs: the env arguments the agent trains with; if given, the classical controllers'
         RMSE on the same evaluation episodes goes to ``levels.json`` (the eval env must then be a
-        :class:`cprd_gym.sb3.CPRDSB3VecEnv` with ``fixed_episodes=True``, possibly wrapped).
+        :class:`cprd_gym.envs.sb3.CPRDSB3VecEnv` with ``fixed_episodes=True``, possibly wrapped).
     :param best_by: ``"return"`` (SB3: the largest mean return) or ``"members"`` (the least
         :func:`member_score`; needs a mixture eval env) chooses when ``callback_on_new_best`` runs.
     """
@@ -215,7 +215,7 @@ def classical_levels(eval_env, env_kwargs: dict[str, Any], n_episodes: int) -> d
     arguments."""
     from stable_baselines3.common.vec_env import VecMonitor
 
-    from cprd_gym.vector import make_sb3_vec_env
+    from cprd_gym.envs.vector import make_sb3_vec_env
 
     from .enjoy import classical
 

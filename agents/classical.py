@@ -66,9 +66,9 @@ def load_gains(path: Path = GAINS_FILE) -> dict[str, Any]:
 
 
 def classical_controller(kind: str, scenario: str | None = None, gains: dict[str, Any] | None = None):
-    """A :class:`agents.benchmark.Controller` for rung ``kind``, with the one-tuning gain
+    """A :class:`agents.evaluation.Controller` for rung ``kind``, with the one-tuning gain
     (``scenario`` None) or the gain tuned for ``scenario``."""
-    from .benchmark import Controller
+    from .evaluation import Controller
 
     gain = None
     if kind in INTEGRAL_KINDS:
@@ -84,7 +84,7 @@ def sweep(
     episodes: int = 5, gains: tuple[float, ...] = SWEEP_GAINS, scenarios: tuple[str, ...] | None = None
 ) -> list[dict[str, Any]]:
     """Mean RMSE [mm] of every rung and gain on ``episodes`` training seeds per scenario."""
-    from .benchmark import SCENARIO_IDS, Controller, run_episode
+    from .evaluation import SCENARIO_IDS, Controller, run_episode
 
     scenarios = scenarios or SCENARIO_IDS
     rungs = [("PD", None), ("PD+FF", None)] + [(k, g) for k in INTEGRAL_KINDS for g in gains]

@@ -7,7 +7,7 @@ second time with the paper's PD (zero residual) on the same seed, i.e. the same 
 calibration error, wind and sensor noise. Per episode it prints RMSE, max error, saturation and slack
 of both. ``--video`` writes the episodes as an MP4 (imageio + imageio-ffmpeg, ``pip install -e
 .[viz]``): the two rigs in 3-D side by side, the tracking error over time and the motor voltages
-against their limits (:class:`cprd_gym.render.ComparisonFigure`), one frame per ``1 / fps`` s of
+against their limits (:class:`cprd_gym.envs.render.ComparisonFigure`), one frame per ``1 / fps`` s of
 simulated time (each showing the state after the last agent step before it), so it plays in real
 time: an episode of T s gives floor(T * fps) frames.
 """
@@ -26,7 +26,7 @@ import numpy as np
 
 import cprd_gym
 
-from .benchmark import EVAL_SEED0, Controller
+from .evaluation import EVAL_SEED0, Controller
 
 CONTROLLERS = ("PD", "PD+FF", "PD+I", "PD+FF+I")
 DEFAULT_SEED = EVAL_SEED0  # the benchmark's first evaluation seed (disjoint from training seeds)
@@ -37,9 +37,9 @@ def load_controller(path: str | Path) -> tuple[Controller, str | None]:
     """A saved model as a :class:`Controller` with the task formulation it carries, and the benchmark
     scenario to replay it on by default: the one it was trained on, or a training mixture's first
     member (None if unknown). The one place that knows how a model carries its task."""
-    from cprd_gym.tasks import benchmark_scenario
+    from cprd_gym.task.formulation import benchmark_scenario
 
-    from .benchmark import load_model
+    from .evaluation import load_model
     from .persist import read_task_record
 
     ctrl = load_model(path)
@@ -85,7 +85,7 @@ def play_episode(env_id: str, ctrl: Controller, seed: int) -> dict[str, Any]:
     env = gym.make(env_id, **ctrl.env_kwargs)
     task = env.unwrapped.task
     obs, _ = env.reset(seed=seed)
-    from cprd_gym.kernel import A_T
+    from cprd_gym.physics.kernel import A_T
 
     sq, max_err, sat, slack, steps = [], 0.0, np.zeros(3), 0.0, 0
     frames: dict[str, list] = {k: [] for k in ("t", "p", "p_ref", "tensions", "u", "error_mm")}
@@ -128,7 +128,7 @@ def write_video(path: Path, pairs: list[tuple[dict, dict]], fps: float) -> tuple
     """Write every (controller, PD) episode pair as frames of one MP4; returns (frames, seconds)."""
     import imageio.v2 as imageio
 
-    from cprd_gym.render import ComparisonFigure
+    from cprd_gym.envs.render import ComparisonFigure
 
     from .persist import atomic_path
 

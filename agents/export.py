@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from .benchmark import Controller
+from .evaluation import Controller
 from .persist import atomic_write
 
 ACTION_MEANING = {
@@ -68,9 +68,8 @@ def policy_module(ctrl: Controller):
 
 
 def guard_metadata() -> dict[str, Any]:
-    """The integral guard's rule and constants (:mod:`cprd_gym.guard`; :class:`agents.rig.Guard` runs it)."""
-    from cprd_gym import guard
-
+    """The integral guard's rule and constants (:mod:`cprd_gym.task.guard`; :class:`agents.rig.Guard` runs it)."""
+    from cprd_gym.task import guard
     return {
         "rule": "action 0 (gain 0) unless engaged (low-passed camera error has exceeded engage_limit since reset), "
         "sway (low-passed RMS of v_camera - J_d(p_camera)^-1 theta_dot, largest axis) <= sway_limit, and "
@@ -89,9 +88,9 @@ def guard_metadata() -> dict[str, Any]:
 def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
     """The conventions a rig must follow (see the module docstring), as plain JSON-able values."""
     import cprd_gym
-    from cprd_gym.core import CONTEXT_FIELDS, OBS_FIELDS, OBSERVATION_SETS, PRIVILEGED_FIELD, task_from_env_kwargs
-    from cprd_gym.kernel import CFG, OBS_CLIP
-    from cprd_gym.tasks import benchmark_scenario
+    from cprd_gym.physics.kernel import CFG, OBS_CLIP
+    from cprd_gym.task.batch import CONTEXT_FIELDS, OBS_FIELDS, OBSERVATION_SETS, PRIVILEGED_FIELD, task_from_env_kwargs
+    from cprd_gym.task.formulation import benchmark_scenario
 
     kwargs = {"scenario": cprd_gym.ENV_IDS[benchmark_scenario(env_id)], **ctrl.env_kwargs}
     task = task_from_env_kwargs(1, kwargs)

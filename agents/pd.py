@@ -65,7 +65,7 @@ class CartesianIntegralPolicy(PDPolicy):
         self.cartesian_rate = cartesian_rate
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        from cprd_gym.kernel import E_POS
+        from cprd_gym.physics.kernel import E_POS
 
         obs = np.asarray(observation, dtype=np.float64)
         error = obs[..., 0:3] * E_POS  # measured carrier position minus reference [m]

@@ -84,7 +84,7 @@ def clean_stale_temps(folder: str | Path, min_age: float = 0.0) -> list[Path]:
 def task_record(env_kwargs: dict[str, Any], **extra: Any) -> dict[str, Any]:
     """The record stored in a model zip: ``env_kwargs`` restricted to :data:`TASK_KEYS`, with every
     missing key filled with the env's default, plus ``extra`` (``algo``, ``trained_on``, ...)."""
-    from cprd_gym.task_config import TaskConfig
+    from cprd_gym.task.config import TaskConfig
 
     defaults = TaskConfig.defaults()
     task = {k: _plain(env_kwargs.get(k, defaults[k])) for k in TASK_KEYS}

@@ -9,13 +9,17 @@ label and are never pooled: each gets its score, the label gets the median / IQM
 
 from __future__ import annotations
 
+import csv
 import io
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from .persist import atomic_write
 
 RANDOMIZED_SUFFIX = " [rand]"
 METRICS = ("rmse_mm", "max_mm", "motor_rms_mrad", "saturation_pct", "slack_pct", "energy_J", "return", "failed")
@@ -425,3 +429,42 @@ def plots(out: Path, episodes: list[dict], rows: list[dict], groups: list[dict],
         written.append(name)
         plt.close(fig)
     return written
+
+
+def write_outputs(
+    out: Path, records: list[dict], rows: list[dict], gains: dict[str, Any] | None, make_plots: bool, header: str
+) -> None:
+    """benchmark.md, episodes.json / .csv, seeds.csv (one row per model and scenario) and plots."""
+    if gains is not None:
+        text, groups = report_markdown(rows, records, gains, header)
+    else:
+        text, groups = header + "\n" + controller_table(rows, records), []
+    atomic_write(out / "benchmark.md", text)
+    slim = [{k: v for k, v in e.items() if k != "trace"} for e in records]
+    atomic_write(out / "episodes.json", json.dumps({"summary": rows, "groups": groups, "episodes": slim}, indent=1))
+    atomic_write(out / "episodes.csv", csv_text(slim))
+    seed_rows = [
+        {
+            "label": r["label"],
+            "model": r["controller"],
+            "scenario": r["scenario"],
+            "score_rmse_vs_pd": r["rmse_vs_pd"],
+            "rmse_mm": r["rmse_mm"],
+            "rmse_vs_best_one": r.get("rmse_vs_best_one", math.nan),
+            "rmse_vs_best_oracle": r.get("rmse_vs_best_oracle", math.nan),
+            "failures": round(r["failed"] * r["episodes"]),
+            "episodes": r["episodes"],
+        }
+        for r in rows
+    ]
+    atomic_write(out / "seeds.csv", csv_text(seed_rows))
+    if make_plots:
+        plots(out, records, rows, groups, atomic_write)
+
+
+def csv_text(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()

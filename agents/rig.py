@@ -1,9 +1,9 @@
 """What a real rig runs around an exported residual policy (numpy, no torch; the context filter and the
-guard reuse the env's own code, ``cprd_gym.core.CONTEXT_TAU`` and ``cprd_gym.guard``, so cprd_gym is needed).
+guard reuse the env's own code, ``cprd_gym.task.batch.CONTEXT_TAU`` and ``cprd_gym.task.guard``, so cprd_gym is needed).
 
 The ONNX file written by ``python -m agents.export`` maps one observation (float32, shape (1, n)) to
 one action (float32, shape (1, 3), in [-1, 1]); observation normalisation is inside it. Around it,
-every agent period, the rig does what the env does (``cprd_gym.kernel._observe`` and ``_task_step``):
+every agent period, the rig does what the env does (``cprd_gym.physics.kernel.observe_batch`` and ``task_step``):
 
 1. :func:`raw_fields`: its measurements, in SI units, into the observation's physical fields;
 2. :func:`build_observation`: each field divided by its scale, clipped to +-clip, non-finite entries
@@ -11,7 +11,7 @@ every agent period, the rig does what the env does (``cprd_gym.kernel._observe``
    model's metadata, :class:`RigSpec`);
 3. the policy: ``action = session.run(None, {"observation": obs[None]})[0][0]``;
 4. :class:`Guard` (models trained with ``integral_guard=True``): the action of a held loop becomes 0
-   (the same filters as the env's, :mod:`cprd_gym.guard`, on the rig's samples);
+   (the same filters as the env's, :mod:`cprd_gym.task.guard`, on the rig's samples);
 5. :class:`ResidualLoop`: the action drives the residual the PD gets over the next period, as in the
    env: ``integral`` and ``cartesian`` modes integrate a Cartesian offset dp of the reference (the PD's
    motor-angle reference gets J_model(p_ref) dp, ramped linearly across the period), ``setpoint`` a
@@ -203,14 +203,14 @@ def build_observation(fields: Mapping[str, np.ndarray], spec: RigSpec) -> np.nda
 class ContextFilter:
     """The context fields (``error_trend``, ``error_roughness``) of observation sets that have them:
     the camera error as the policy observes it (scaled and clipped), low-passed over CONTEXT_TAU, and
-    the RMS of its change per period, low-passed the same way (``cprd_gym.core.TaskBatch``).
+    the RMS of its change per period, low-passed the same way (``cprd_gym.task.batch.TaskBatch``).
 
     Call :meth:`reset` with the first period's ``pos_error`` [m], then :meth:`update` with each later
     period's, before building the observation; the returned fields are in metres.
     """
 
     def __init__(self, spec: RigSpec) -> None:
-        from cprd_gym.core import CONTEXT_TAU
+        from cprd_gym.task.batch import CONTEXT_TAU
 
         self.scale = next(float(f["scale"]) for f in spec.fields if f["name"] == "error_trend")
         self.clip = spec.clip
@@ -238,7 +238,7 @@ class ContextFilter:
 
 
 class Guard:
-    """The ``integral`` mode's runtime guard (:mod:`cprd_gym.guard`) on one rig's samples.
+    """The ``integral`` mode's runtime guard (:mod:`cprd_gym.task.guard`) on one rig's samples.
 
     Call :meth:`reset` with the first period's samples, then per period: ``action = guard.gate(policy
     action)`` before :meth:`ResidualLoop.step`, and :meth:`update` with the samples at the end of the
@@ -251,7 +251,7 @@ class Guard:
     """
 
     def __init__(self, spec: RigSpec, anchors: np.ndarray | None = None, radii: np.ndarray | None = None) -> None:
-        from cprd_gym.guard import IntegralGuard
+        from cprd_gym.task.guard import IntegralGuard
 
         if not spec.integral_guard:
             raise ValueError("Guard is for models exported with integral_guard=True (spec.integral_guard is false)")
@@ -266,7 +266,7 @@ class Guard:
 
     @staticmethod
     def _measurement(p_meas, v_meas, p_ref, theta_dot, saturation):
-        from cprd_gym.guard import Measurement
+        from cprd_gym.task.guard import Measurement
 
         p_meas = np.asarray(p_meas, dtype=np.float64).reshape(1, 3)
         return Measurement(
@@ -300,7 +300,7 @@ class Guard:
 
 
 class ResidualLoop:
-    """The loop an action drives, per agent period (``cprd_gym.kernel._task_step``, one system).
+    """The loop an action drives, per agent period (``cprd_gym.physics.kernel.task_step``, one system).
 
     State: ``residual`` (the applied residual / bound, in [-1, 1] for the Cartesian modes) and, for the
     motor-angle modes, the ramp of the PD's motor-angle offset. Per period call :meth:`step` with the

@@ -250,7 +250,7 @@ def train_cell(cell: tuple[str, str, int], grid: dict[str, Any], log_dir: Path, 
 def evaluate_run(run_dir: Path, episodes: int, scenarios: tuple[str, ...]) -> tuple[str, dict[str, dict]]:
     """Benchmark the run's best model (else its final one) against the classical ladder; the model's
     file name and its figures per scenario (NaN for ratios the benchmark does not give)."""
-    from agents.benchmark import default_controllers, load_model, run_benchmark
+    from agents.evaluation import default_controllers, load_model, run_benchmark
 
     best = run_dir / "best" / "best_model.zip"
     model_path = best if best.is_file() else run_dir / "final_model.zip"
@@ -635,7 +635,7 @@ def validate(args: argparse.Namespace) -> dict[str, Any]:
 
     import cprd_gym  # noqa: F401 - registers the env ids
     from agents.algos import ALGOS
-    from agents.benchmark import SCENARIO_IDS
+    from agents.evaluation import SCENARIO_IDS
 
     for algo in args.algo:
         if algo not in ALGOS:

@@ -140,7 +140,7 @@ class TuningEvaluation:
     """RMSE / PD of a model on the tuning episodes (seeds ``TUNE_SEED0 + i``); PD's RMSE computed once."""
 
     def __init__(self, env_id: str, episodes: int) -> None:
-        from agents.benchmark import default_controllers, run_episode
+        from agents.evaluation import default_controllers, run_episode
 
         self.env_id = env_id
         self.seeds = [TUNE_SEED0 + i for i in range(episodes)]
@@ -150,7 +150,7 @@ class TuningEvaluation:
     def __call__(self, model, env_kwargs: dict[str, Any]) -> float:
         from stable_baselines3.common.vec_env import VecNormalize
 
-        from agents.benchmark import Controller, run_episode
+        from agents.evaluation import Controller, run_episode
 
         ctrl = Controller("tuned", model, dict(env_kwargs))
         env = model.get_env()
@@ -198,7 +198,7 @@ def train_trial(trial, config: dict[str, Any], algo: str, env_id: str, seed: int
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from agents.algos import make_model
-    from cprd_gym.vector import make_sb3_vec_env
+    from cprd_gym.envs.vector import make_sb3_vec_env
 
     train = import_train()
     set_random_seed(seed)

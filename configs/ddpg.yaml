@@ -15,7 +15,7 @@ default:
   action_noise: {type: normal, sigma: 0.03}
   policy_kwargs:
     net_arch: [256, 256]
-  env_kwargs:             # the default formulation (cprd_gym.tasks.DEFAULT_FORMULATION; tuned with SAC only)
+  env_kwargs:             # the default formulation (cprd_gym.task.formulation.DEFAULT_FORMULATION; tuned with SAC only)
     action_mode: integral
     observe: errors_context
     agent_period: 0.05

@@ -16,7 +16,7 @@ default:
     net_arch: [256, 256]
     log_std_init: -1.5     # std 0.22 (+-2 /s of gain): at -3 it stayed near PD (measured)
   normalize: false
-  env_kwargs:             # the default formulation (cprd_gym.tasks.DEFAULT_FORMULATION; tuned with SAC only)
+  env_kwargs:             # the default formulation (cprd_gym.task.formulation.DEFAULT_FORMULATION; tuned with SAC only)
     action_mode: integral
     observe: errors_context
     agent_period: 0.05

@@ -21,7 +21,7 @@ default:
   use_sde: false
   policy_kwargs:
     net_arch: [64, 64]   # a gain schedule needs no more; 4x cheaper updates than 256 x 256
-  env_kwargs:            # = cprd_gym.tasks.DEFAULT_FORMULATION (a test keeps them equal)
+  env_kwargs:            # = cprd_gym.task.formulation.DEFAULT_FORMULATION (a test keeps them equal)
     action_mode: integral  # the action is the gain (>= 0) of a Cartesian integral loop: bounded damage
     observe: errors_context  # errors, saturation and the camera error's trend and roughness (bias vs noise)
     agent_period: 0.05     # 20 Hz decisions ...

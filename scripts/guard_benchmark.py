@@ -14,9 +14,9 @@ import time
 
 import numpy as np
 
-from agents.benchmark import EVAL_SEED0, SCENARIO_IDS, Controller, run_episode
 from agents.classical import classical_controller
-from cprd_gym.tasks import DEFAULT_FORMULATION
+from agents.evaluation import EVAL_SEED0, SCENARIO_IDS, Controller, run_episode
+from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
 
 class ConstantGain:

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from cprd_gym import CPRDParams
-from cprd_gym.analysis import pose_metrics, summary_table, workspace_maps
-from cprd_gym.dynamics import hold_voltage
+from cprd_gym.experiments.analysis import pose_metrics, summary_table, workspace_maps
+from cprd_gym.physics.dynamics import hold_voltage
 
 ROOT = Path(__file__).resolve().parents[1]
 P = CPRDParams()
@@ -47,7 +47,7 @@ def test_quickstart_example_runs():
 
 
 def test_elastic_study_converges_and_finds_the_paper_wind_infeasible():
-    from cprd_gym.analysis import ELASTIC_STIFFNESS, elastic_study, elastic_table
+    from cprd_gym.experiments.analysis import ELASTIC_STIFFNESS, elastic_study, elastic_table
 
     rows = elastic_study(log_every=20)
     calm = [r for r in rows if r["wind"] == 0 and np.isfinite(r["EA"])]

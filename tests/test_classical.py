@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from agents import classical, report
-from agents.benchmark import SCENARIO_IDS, default_controllers, run_benchmark
+from agents.evaluation import SCENARIO_IDS, default_controllers, run_benchmark
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -149,7 +149,8 @@ def test_agent_groups_score_each_seed_and_check_safety():
 
 def test_models_under_one_label_are_numbered_seeds_and_name_clashes_are_refused(tmp_path, monkeypatch):
     from agents import benchmark
-    from agents.benchmark import Controller, expand_models
+    from agents.benchmark import expand_models
+    from agents.evaluation import Controller
     from agents.pd import PDPolicy
 
     for run in ("r0", "r1", "r2"):

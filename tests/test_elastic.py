@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from cprd_gym import CPRDParams, Disturbance, Move, Trajectory, build_system, paper_line, run, simulate
-from cprd_gym import dynamics as dyn
-from cprd_gym import kernel as K
-from cprd_gym import kinematics as kin
-from cprd_gym.params import ROPE_INCIDENCE
-from cprd_gym.simulator import elastic_inner_steps
+from cprd_gym.physics import dynamics as dyn
+from cprd_gym.physics import kernel as K
+from cprd_gym.physics import kinematics as kin
+from cprd_gym.physics.params import ROPE_INCIDENCE
+from cprd_gym.physics.simulator import elastic_inner_steps
 
 ELASTIC = CPRDParams(rope_model="elastic", load_share=1.0)
 CENTRE_HIGH = np.array([2.0, 1.4, -0.8])  # all four segments taut at rest here

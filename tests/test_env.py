@@ -10,11 +10,11 @@ import pytest
 
 import cprd_gym
 from cprd_gym import ENV_IDS, CPRDParams, Disturbance, Move, Trajectory, build_system, run
-from cprd_gym.core import TERM_NAMES, TaskBatch
-from cprd_gym.env import CPRDEnv
-from cprd_gym.kernel import AUX
-from cprd_gym.paper import run_example
-from cprd_gym.simulator import Safety
+from cprd_gym.envs.single import CPRDEnv
+from cprd_gym.experiments.paper import run_example
+from cprd_gym.physics.kernel import AUX
+from cprd_gym.physics.simulator import Safety
+from cprd_gym.task.batch import TERM_NAMES, TaskBatch
 
 IDS = list(ENV_IDS)
 
@@ -234,7 +234,7 @@ def test_cartesian_offset_is_rate_limited_and_bounded():
 
 
 def test_integral_baseline_beats_pd_where_the_model_is_wrong():
-    from agents.benchmark import Controller, run_episode
+    from agents.evaluation import Controller, run_episode
     from agents.pd import CartesianIntegralPolicy, PDPolicy
 
     for env_id in ("CPRD-v0", "CPRD-Paper2-v0"):
@@ -290,7 +290,7 @@ def test_make_vec_sync_and_async(mode):
 
 
 def test_sb3_adapter_resets_in_the_same_step():
-    from cprd_gym.sb3 import CPRDSB3VecEnv
+    from cprd_gym.envs.sb3 import CPRDSB3VecEnv
 
     venv = CPRDSB3VecEnv("CPRD-Paper1-v0", 2, seed=0)
     venv.reset()
@@ -311,7 +311,7 @@ def test_task_batch_rows_are_independent():
 def test_task_config_is_one_frozen_record_that_validates_itself():
     import dataclasses
 
-    from cprd_gym.task_config import TaskConfig
+    from cprd_gym.task.config import TaskConfig
 
     config = TaskConfig(scenario="paper1", action_mode="integral", agent_period=0.05, integral_period=0.01)
     with pytest.raises(dataclasses.FrozenInstanceError):
@@ -330,7 +330,7 @@ def test_task_config_is_one_frozen_record_that_validates_itself():
 
 
 def test_task_batch_from_a_config_is_the_keyword_form():
-    from cprd_gym.task_config import TaskConfig
+    from cprd_gym.task.config import TaskConfig
 
     kwargs = {"action_mode": "integral", "agent_period": 0.05, "integral_period": 0.01, "observe": "errors_context"}
     a = TaskBatch(TaskConfig(scenario="paper1", **kwargs), 2)
@@ -349,7 +349,7 @@ def test_task_batch_from_a_config_is_the_keyword_form():
 
 def test_saved_task_records_take_their_defaults_from_the_task_config():
     from agents.persist import TASK_KEYS, task_record
-    from cprd_gym.task_config import TaskConfig
+    from cprd_gym.task.config import TaskConfig
 
     defaults = TaskConfig.defaults()
     assert task_record({})["env_kwargs"] == {k: defaults[k] for k in TASK_KEYS}
@@ -366,7 +366,7 @@ def test_paper_scenarios_use_the_paper_settings():
 
 
 def test_default_references_are_feasible_for_the_ideal_system():
-    from cprd_gym.scenarios import SCENARIOS, draw_trajectory, peak_voltage_ratio
+    from cprd_gym.task.scenarios import SCENARIOS, draw_trajectory, peak_voltage_ratio
 
     for key in ("default", "saturating"):
         sc = SCENARIOS[key]

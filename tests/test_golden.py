@@ -44,7 +44,7 @@ def test_every_recorded_array_is_bit_identical_to_the_golden_file(golden_and_now
 def test_the_golden_file_covers_every_id_mode_rope_model_and_randomisation(golden_and_now):
     golden, _ = golden_and_now
     import cprd_gym
-    from cprd_gym.scenarios import SCENARIOS
+    from cprd_gym.task.scenarios import SCENARIOS
 
     keys = set(golden["keys"].tolist())
     assert {SCENARIOS[key].params.rope_model for key in cprd_gym.ENV_IDS.values()} == {"rigid", "elastic"}

@@ -1,4 +1,4 @@
-"""The ``integral`` mode's runtime guard (cprd_gym.guard, env argument ``integral_guard``)."""
+"""The ``integral`` mode's runtime guard (cprd_gym.task.guard, env argument ``integral_guard``)."""
 
 from __future__ import annotations
 
@@ -6,9 +6,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from cprd_gym import CPRDParams, guard
-from cprd_gym.core import TaskBatch
-from cprd_gym.kinematics import jacobian
+from cprd_gym import CPRDParams
+from cprd_gym.physics.kinematics import jacobian
+from cprd_gym.task import guard
+from cprd_gym.task.batch import TaskBatch
 
 GUARDED = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05, "feedforward": True,
            "integral_period": 0.01, "integral_guard": True}  # fmt: skip

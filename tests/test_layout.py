@@ -12,14 +12,16 @@ from pathlib import Path
 
 import pytest
 
-from cprd_gym import kernel as K
-from cprd_gym.env import CPRDEnv
-from cprd_gym.task_config import TaskConfig
+import cprd_gym
+from cprd_gym.envs.single import CPRDEnv
+from cprd_gym.physics import kernel as K
+from cprd_gym.task.config import TaskConfig
 
-PACKAGE = Path(K.__file__).parent
+PACKAGE = Path(cprd_gym.__file__).parent
+KERNEL = PACKAGE / "physics" / "kernel.py"
 # Arrays whose columns are a packed layout (one system's row, or a batch with the system first).
 PACKED_NAMES = {"state", "states", "plant", "plants", "ctrl", "ctrls", "aux", "cfg", "spec", "specs", "mem", "row", "o"}
-SCANNED = ("kernel.py", "core.py", "env.py", "vector.py", "sb3.py")
+SCANNED = ("physics/kernel.py", "task/batch.py", "envs/single.py", "envs/vector.py", "envs/sb3.py")
 MAX_FUNCTION_LINES = 100
 # Functions still longer than that, with who shortens them (remove an entry once it is short).
 LONG_FUNCTIONS_PENDING: set[tuple[str, str]] = set()
@@ -110,14 +112,14 @@ def test_no_function_is_longer_than_100_lines():
 
 
 def test_kernel_functions_are_short():
-    tree = ast.parse((PACKAGE / "kernel.py").read_text())
+    tree = ast.parse(KERNEL.read_text())
     assert max(fn.end_lineno - fn.lineno + 1 for fn in _functions(tree)) <= MAX_FUNCTION_LINES
 
 
 def test_kernel_imports_no_constants_from_the_package():
     """numba's cache keys a compiled function on its own file only: a constant it freezes that lived
     in another module could change without invalidating it. So kernel.py imports nothing of ours."""
-    tree = ast.parse((PACKAGE / "kernel.py").read_text())
+    tree = ast.parse(KERNEL.read_text())
     ours = []
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and (node.level > 0 or (node.module or "").startswith("cprd_gym")):
@@ -128,7 +130,7 @@ def test_kernel_imports_no_constants_from_the_package():
 
 
 def test_widths_other_modules_use_come_from_the_kernel():
-    from cprd_gym import disturbances, trajectory
+    from cprd_gym.physics import disturbances, trajectory
 
     assert trajectory.MAX_SEGMENTS is K.MAX_SEGMENTS and trajectory.SEGMENT_WIDTH is K.SEGMENT_WIDTH
     assert disturbances.SPEC_WIDTH == K.SPEC_WIDTH
@@ -137,7 +139,7 @@ def test_widths_other_modules_use_come_from_the_kernel():
 
 
 def test_the_disturbance_spec_is_packed_by_name():
-    from cprd_gym.disturbances import Disturbance
+    from cprd_gym.physics.disturbances import Disturbance
 
     spec, _ = Disturbance(constant=(1.0, 2.0, 3.0), sine_amplitude=(4.0, 0.0, 0.0), sine_freqs=(2.0, 16.0)).sample(
         None, 0.01
@@ -171,7 +173,7 @@ def _docstring_table() -> list[tuple[int, int, str, float]]:
 
 
 def test_the_env_docstring_observation_table_matches_the_declaration():
-    from cprd_gym import core
+    from cprd_gym.task import batch as core
 
     assert core.OBS_FIELDS is K.OBS_FIELDS and core.PRIVILEGED_FIELD is K.PRIVILEGED_FIELD
     declared, start = [], 0
@@ -263,3 +265,144 @@ def test_the_env_docstring_lists_the_task_config_with_its_defaults():
     assert list(documented) == [*TaskConfig.names(), "render_mode"]
     expected = {**TaskConfig.defaults(), "scenario": ..., "render_mode": None}  # the id sets the scenario
     assert documented == expected
+
+
+# The package's layers, lowest first: a module may import its own layer and the layers before it.
+LAYERS = ("atomic", "physics", "task", "envs", "experiments")
+REPO = PACKAGE.parent
+
+
+def _module_name(path: Path) -> str:
+    parts = path.relative_to(REPO).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def package_imports(path: Path) -> list[str]:
+    """Every ``cprd_gym`` module ``path`` imports, at the top or inside a function, relative forms
+    resolved: ``from cprd_gym.physics import kernel`` gives ``cprd_gym.physics.kernel``."""
+    here = _module_name(path)
+    package = here if path.name == "__init__.py" else here.rpartition(".")[0]
+    found = []
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            found += [a.name for a in node.names if a.name.split(".")[0] == "cprd_gym"]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                base = ".".join(
+                    package.split(".")[: len(package.split(".")) - node.level + 1] + ([base] if base else [])
+                )
+            if base.split(".")[0] != "cprd_gym":
+                continue
+            for alias in node.names:
+                sub = f"{base}.{alias.name}"
+                found.append(sub if (REPO / sub.replace(".", "/")).with_suffix(".py").exists() else base)
+    return found
+
+
+def _layer(module: str) -> int | None:
+    """Index of a ``cprd_gym`` module's layer; None for the package root and its public-path aliases."""
+    parts = module.split(".")
+    return LAYERS.index(parts[1]) if len(parts) > 1 and parts[1] in LAYERS else None
+
+
+def test_every_module_belongs_to_a_layer():
+    stray = [_module_name(p) for p in PACKAGE.rglob("*.py") if _layer(_module_name(p)) is None]
+    assert sorted(stray) == ["cprd_gym", "cprd_gym.kinematics", "cprd_gym.paper"]
+
+
+def test_no_module_imports_a_later_layer_or_the_package_root():
+    upward = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        own = _layer(_module_name(path))
+        if own is None:
+            continue
+        for target in package_imports(path):
+            layer = _layer(target)
+            if layer is None or layer > own:
+                upward.append(f"{_module_name(path)} imports {target}")
+    assert upward == []
+
+
+def import_cycles(graph: dict[str, set[str]]) -> list[str]:
+    """The cycles a depth-first walk of ``graph`` (module -> modules it imports) meets."""
+    state: dict[str, int] = {}
+    cycles = []
+
+    def visit(module: str, trail: list[str]) -> None:
+        state[module] = 1
+        for target in sorted(graph.get(module, ())):
+            if state.get(target) == 1:
+                loop = trail[trail.index(target) :] if target in trail else []
+                cycles.append(" -> ".join([*loop, module, target]))
+            elif target not in state:
+                visit(target, [*trail, module])
+        state[module] = 2
+
+    for module in sorted(graph):
+        if module not in state:
+            visit(module, [])
+    return cycles
+
+
+def test_no_import_cycles_in_the_package():
+    graph = {_module_name(p): set(package_imports(p)) for p in PACKAGE.rglob("*.py")}
+    assert import_cycles({m: {t for t in ts if t in graph and t != m} for m, ts in graph.items()}) == []
+
+
+def test_the_layer_scans_catch_what_they_should(tmp_path):
+    module = tmp_path / "cprd_gym" / "task" / "fake.py"
+    module.parent.mkdir(parents=True)
+    module.write_text("from cprd_gym.envs import single\nfrom . import guard\ndef f():\n    import cprd_gym\n")
+    global REPO
+    repo, REPO = REPO, tmp_path
+    try:
+        found = package_imports(module)
+    finally:
+        REPO = repo
+    assert found == ["cprd_gym.envs", "cprd_gym.task", "cprd_gym"]  # no such files under tmp_path: the packages
+    assert "cprd_gym.physics.kernel" in package_imports(PACKAGE / "task" / "batch.py")
+    assert [_layer(m) for m in ("cprd_gym.atomic", "cprd_gym.envs.single", "cprd_gym")] == [0, 3, None]
+    assert import_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == ["a -> b -> c -> a"]
+    assert import_cycles({"a": {"b"}, "b": set()}) == []
+
+
+def _private_imports(source: str, ours: tuple[str, ...]) -> list[str]:
+    """``from <ours> import _name`` and ``alias._name`` of a module alias bound by an import of ours."""
+    tree = ast.parse(source)
+    aliases, found = set(), []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").split(".")[0] in ours):
+            for a in node.names:
+                if a.name.startswith("_"):
+                    found.append(f"line {node.lineno}: {ast.unparse(node)}")
+                aliases.add(a.asname or a.name)
+        elif isinstance(node, ast.Import):
+            aliases |= {a.asname or a.name for a in node.names if a.name.split(".")[0] in ours}
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__"):
+            if isinstance(node.value, ast.Name) and node.value.id in aliases:
+                found.append(f"line {node.lineno}: {ast.unparse(node)}")
+    return found
+
+
+def test_no_private_names_are_used_across_modules():
+    sources = [
+        *PACKAGE.rglob("*.py"),
+        *(REPO / "agents").rglob("*.py"),
+        REPO / "train.py",
+        *(REPO / "scripts").glob("*.py"),
+    ]
+    found = {}
+    for path in sources:
+        hits = _private_imports(path.read_text(), ("cprd_gym", "agents"))
+        if hits:
+            found[str(path.relative_to(REPO))] = hits
+    assert found == {}
+
+
+def test_the_private_name_scan_catches_every_form():
+    bad = "from cprd_gym.physics.kernel import _observe\nfrom . import kernel as K\nK._task_step()\nfrom .x import _y\n"
+    good = "from cprd_gym.physics import kernel as K\nK.advance()\nself._x\nnp._core\nK.__name__\n"
+    assert len(_private_imports(bad, ("cprd_gym",))) == 3
+    assert _private_imports(good, ("cprd_gym",)) == []

@@ -9,9 +9,9 @@ import torch
 
 import train
 from agents import ALGOS
-from cprd_gym.core import CONTEXT_TAU, TaskBatch
-from cprd_gym.mixture import MIXTURES, CPRDMixtureEnv, MixtureSB3VecEnv, split
-from cprd_gym.vector import make_sb3_vec_env
+from cprd_gym.envs.mixture import MIXTURES, CPRDMixtureEnv, MixtureSB3VecEnv, split
+from cprd_gym.envs.vector import make_sb3_vec_env
+from cprd_gym.task.batch import CONTEXT_TAU, TaskBatch
 
 FORMULATION = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05, "feedforward": True}
 
@@ -87,7 +87,7 @@ def test_training_is_reproducible_with_the_same_seed_and_threads(tmp_path):
 def test_registered_task_ids_carry_the_default_training_formulation():
     import yaml
 
-    from cprd_gym.tasks import DEFAULT_FORMULATION, TASK_IDS
+    from cprd_gym.task.formulation import DEFAULT_FORMULATION, TASK_IDS
 
     config = yaml.safe_load((train.CONFIG_DIR / "sac.yaml").read_text())["default"]
     assert config["env_kwargs"] == DEFAULT_FORMULATION  # what `python train.py --algo sac` trains
@@ -104,7 +104,7 @@ def test_registered_task_ids_carry_the_default_training_formulation():
 
 def test_a_run_on_a_registered_task_id_records_its_formulation(tmp_path):
     from agents.persist import read_task
-    from cprd_gym.tasks import DEFAULT_FORMULATION
+    from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
     config = tmp_path / "bare.yaml"
     config.write_text("default:\n  n_envs: 3\n  learning_starts: 10\n  batch_size: 16\n  eval_freq: 1000\n")

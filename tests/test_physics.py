@@ -16,10 +16,10 @@ from cprd_gym import (
     paper_line,
     simulate,
 )
-from cprd_gym import dynamics as dyn
-from cprd_gym import kernel as K
-from cprd_gym import kinematics as kin
-from cprd_gym.paper import metrics, run_example
+from cprd_gym.experiments.paper import metrics, run_example
+from cprd_gym.physics import dynamics as dyn
+from cprd_gym.physics import kernel as K
+from cprd_gym.physics import kinematics as kin
 
 P = CPRDParams()
 

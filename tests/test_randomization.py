@@ -8,9 +8,9 @@ import pytest
 
 import cprd_gym  # noqa: F401  (registers the ids)
 from cprd_gym import CPRDParams, Move, Trajectory, build_system
-from cprd_gym import kernel as K
-from cprd_gym.core import OBS_DIM, TaskBatch
-from cprd_gym.scenarios import SCENARIOS
+from cprd_gym.physics import kernel as K
+from cprd_gym.task.batch import OBS_DIM, TaskBatch
+from cprd_gym.task.scenarios import SCENARIOS
 
 
 def _rollout(env, seed, steps=60, action=(0.3, -0.2, 0.1)):
@@ -160,7 +160,7 @@ def test_elastic_env_sways_where_the_motor_side_cannot_see_it():
 
 
 def test_randomised_benchmark_rows_compare_with_randomised_pd(tmp_path):
-    from agents.benchmark import default_controllers, run_benchmark
+    from agents.evaluation import default_controllers, run_benchmark
 
     _, rows = run_benchmark(default_controllers()[:1], 1, ("CPRD-Elastic-v0",), tmp_path, make_plots=False)
     names = [r["controller"] for r in rows]
@@ -196,7 +196,7 @@ def test_integral_mode_is_the_classical_outer_loop_with_a_learnable_gain():
 
 @pytest.mark.parametrize("period, steps", [(0.01, 800), (0.05, 160)])
 def test_episode_length_follows_the_agent_period_in_every_adapter(period, steps):
-    from cprd_gym.sb3 import CPRDSB3VecEnv
+    from cprd_gym.envs.sb3 import CPRDSB3VecEnv
 
     assert CPRDSB3VecEnv("CPRD-v0", 1, agent_period=period).task.max_steps == steps
     vec = gym.make_vec("CPRD-v0", num_envs=2, vectorization_mode="vector_entry_point", agent_period=period)

@@ -25,13 +25,13 @@ import yaml
 import train
 from agents import persist
 from agents.algos import ALGOS
-from agents.benchmark import load_model
+from agents.evaluation import load_model
 from agents.schema import SCHEMA, validate_config
 from cprd_gym import CPRDParams, Move, Safety, Trajectory, simulate
-from cprd_gym.core import TaskBatch
-from cprd_gym.env import CPRDEnv
-from cprd_gym.sb3 import CPRDSB3VecEnv
-from cprd_gym.vector import CPRDVectorEnv
+from cprd_gym.envs.sb3 import CPRDSB3VecEnv
+from cprd_gym.envs.single import CPRDEnv
+from cprd_gym.envs.vector import CPRDVectorEnv
+from cprd_gym.task.batch import TaskBatch
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "PYTHONUNBUFFERED": "1"}
@@ -92,7 +92,7 @@ SAVER = """
 from pathlib import Path
 from stable_baselines3 import SAC
 from agents import persist
-from cprd_gym.sb3 import CPRDSB3VecEnv
+from cprd_gym.envs.sb3 import CPRDSB3VecEnv
 env = CPRDSB3VecEnv("CPRD-Paper1-v0", 1, seed=0, action_mode="integral", observe="errors", agent_period=0.05)
 model = SAC("MlpPolicy", env, buffer_size=200_000, device="cpu")
 task = persist.task_record({{"action_mode": "integral"}}, algo="sac")
@@ -517,7 +517,7 @@ def test_params_accept_numpy_scalars_and_arrays():
 
 
 def test_scenario_feedforward_must_be_a_bool():
-    from cprd_gym.scenarios import SCENARIOS
+    from cprd_gym.task.scenarios import SCENARIOS
 
     with pytest.raises(ValueError, match="feedforward"):
         TaskBatch(feedforward="no")

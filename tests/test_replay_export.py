@@ -13,9 +13,9 @@ import pytest
 import cprd_gym  # noqa: F401 - registers the env ids
 import train
 from agents import enjoy, export, plot, rig
-from agents.benchmark import Controller
+from agents.evaluation import Controller
 from agents.pd import PDPolicy
-from cprd_gym.kinematics import jacobian
+from cprd_gym.physics.kinematics import jacobian
 
 try:  # the viz extra (scripts/setup.sh installs it): missing is a failure, never a silent skip
     import imageio.v3 as imageio
@@ -95,8 +95,8 @@ def test_enjoy_bad_input_exits_2_before_any_work(args, tmp_path, monkeypatch, ca
 
 
 def test_rgb_array_is_the_documented_3d_frame_and_human_without_display_says_so(monkeypatch, capsys):
-    from cprd_gym import render
-    from cprd_gym.render import FRAME_SIZE
+    from cprd_gym.envs import render
+    from cprd_gym.envs.render import FRAME_SIZE
 
     monkeypatch.setattr(render, "_SAID_NO_WINDOW", False)
 
@@ -189,7 +189,7 @@ def test_onnx_metadata_states_the_rig_conventions(run_dir, onnx_file):
 
 def env_fields(env) -> dict[str, np.ndarray]:
     """:func:`agents.rig.raw_fields` from the env's internals, as a rig would measure them."""
-    from cprd_gym.kernel import AUX, S_STEP
+    from cprd_gym.physics.kernel import AUX, S_STEP
 
     task = env.unwrapped.task
     st, ax = task.states[0], task.aux[0]
@@ -221,7 +221,7 @@ def env_fields(env) -> dict[str, np.ndarray]:
 
 
 def model_jacobian(env) -> np.ndarray:
-    from cprd_gym.kernel import AUX
+    from cprd_gym.physics.kernel import AUX
 
     task = env.unwrapped.task
     ep = task.episodes[0]
@@ -231,7 +231,7 @@ def model_jacobian(env) -> np.ndarray:
 def guard_samples(env) -> tuple[np.ndarray, ...]:
     """What :class:`agents.rig.Guard` reads, from the env's internals: camera position and velocity (noisy),
     reference, encoder motor rates, saturated fractions."""
-    from cprd_gym.kernel import AUX, STATE
+    from cprd_gym.physics.kernel import AUX, STATE
 
     task = env.unwrapped.task
     st, ax = task.states[0], task.aux[0]
@@ -328,8 +328,7 @@ def test_rig_guard_gates_the_loop_as_the_env_does(scenario, integral_period, bas
     """A guarded model's metadata states the guard; :class:`agents.rig.Guard` on the rig's samples holds
     and releases the loop at the env's steps, so the residual stays the env's (Paper2: noise-free, with
     the loop at 10 ms under 50 ms decisions as in the default formulation, plus a base gain)."""
-    from cprd_gym import guard as env_guard
-
+    from cprd_gym.task import guard as env_guard
     kwargs = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05, "feedforward": True,
               "integral_period": integral_period, "integral_guard": True, "integral_base_gain": base_gain}  # fmt: skip
     meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), scenario)

@@ -12,7 +12,7 @@ import yaml
 
 import train
 from agents import ALGOS, PDFeedforwardPolicy, PDPolicy
-from agents.benchmark import default_controllers, load_model, run_benchmark
+from agents.evaluation import default_controllers, load_model, run_benchmark
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = {

@@ -10,9 +10,9 @@ its values so that the file stays small; rewards and the logs are also stored wh
 
 - every registered CPR-D id x action mode x randomisation on/off, through ``gymnasium.make`` (with
   its default wrappers), ``gymnasium.make_vec`` (the native vector env, with autoresets) and
-  :class:`cprd_gym.sb3.CPRDSB3VecEnv` (same-step resets): observations, rewards, reward terms and
+  :class:`cprd_gym.envs.sb3.CPRDSB3VecEnv` (same-step resets): observations, rewards, reward terms and
   every numeric info entry, for a short episode with seeded random actions (some out of range);
-- the paper's Examples 1 and 2 (:func:`cprd_gym.paper.run_example`) and a :func:`cprd_gym.simulate`
+- the paper's Examples 1 and 2 (:func:`cprd_gym.experiments.paper.run_example`) and a :func:`cprd_gym.simulate`
   run of every scenario's nominal rig with seeded gusts: a thinned log plus a SHA-256 digest of the
   full-resolution log.
 """
@@ -29,12 +29,12 @@ import gymnasium as gym
 import numpy as np
 
 import cprd_gym
-from cprd_gym.disturbances import Disturbance
-from cprd_gym.paper import run_example
-from cprd_gym.sb3 import CPRDSB3VecEnv
-from cprd_gym.scenarios import SCENARIOS
-from cprd_gym.simulator import ControllerConfig, simulate
-from cprd_gym.trajectory import paper_line
+from cprd_gym.envs.sb3 import CPRDSB3VecEnv
+from cprd_gym.experiments.paper import run_example
+from cprd_gym.physics.disturbances import Disturbance
+from cprd_gym.physics.simulator import ControllerConfig, simulate
+from cprd_gym.physics.trajectory import paper_line
+from cprd_gym.task.scenarios import SCENARIOS
 
 GOLDEN = Path(__file__).with_name("episodes.npz")
 MODES = ("cartesian", "integral", "setpoint", "voltage")

@@ -1,6 +1,6 @@
 """Speed benchmark: the compiled kernel (and the env, when available) next to the plain-C limit.
 
-Run ``python -m cprd_gym.bench``. It compiles ``shared/bench/limit.c`` with
+Run ``python -m cprd_gym.experiments.bench``. It compiles ``shared/bench/limit.c`` with
 ``gcc -O2 -march=native`` in the same invocation, runs it, and prints ns per 10 kHz substep for one
 system, per system in a batch of 64, a pure-numpy loop of the same model, the same two kernel figures
 with elastic ropes, and the ratios to C. The kernel figures run in rounds, each round timing the C loop
@@ -12,63 +12,20 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
-import shutil
-import subprocess
-import tempfile
 import time
 from collections.abc import Callable
-from pathlib import Path
 
 import numpy as np
 
-from . import kernel as K
-from .disturbances import Disturbance
-from .dynamics import forward_acceleration
-from .kinematics import jacobian, motor_angles
-from .params import CPRDParams
-from .simulator import build_system
-from .trajectory import Move, Trajectory, paper_line
-
-
-def find_limit_c() -> Path | None:
-    """``shared/bench/limit.c`` beside the repository (or $CPRD_LIMIT_C)."""
-    env = os.environ.get("CPRD_LIMIT_C")
-    candidates = [Path(env)] if env else []
-    here = Path(__file__).resolve()
-    candidates += [parent / "shared" / "bench" / "limit.c" for parent in here.parents]
-    return next((c for c in candidates if c.is_file()), None)
-
-
-class CLoop:
-    """``limit.c`` compiled once; each :meth:`run` times one invocation (ns per substep)."""
-
-    def __init__(self, exe: Path, tmp: tempfile.TemporaryDirectory) -> None:
-        self.exe, self._tmp = exe, tmp
-
-    @classmethod
-    def build(cls, source: Path | None = None) -> CLoop | None:
-        """Compile the C loop; None without gcc or the source."""
-        source = source or find_limit_c()
-        if source is None or shutil.which("gcc") is None:
-            return None
-        tmp = tempfile.TemporaryDirectory()
-        exe = Path(tmp.name) / "limit"
-        subprocess.run(["gcc", "-O2", "-march=native", str(source), "-o", str(exe), "-lm"], check=True)
-        return cls(exe, tmp)
-
-    def run(self) -> float:
-        out = subprocess.run([str(self.exe)], check=True, capture_output=True, text=True).stdout
-        match = re.search(r"([0-9.]+) ns/substep", out)
-        if not match:
-            raise RuntimeError(f"limit.c printed no timing: {out!r}")
-        return float(match.group(1))
-
-
-def c_limit_ns(source: Path | None = None, repeats: int = 3) -> float | None:
-    """Compile and run the C loop (best of ``repeats``); ns per substep, or None without gcc or source."""
-    loop = CLoop.build(source)
-    return None if loop is None else min(loop.run() for _ in range(repeats))
+from cprd_gym.experiments.c_limit import CLoop
+from cprd_gym.experiments.env_bench import print_env_bench
+from cprd_gym.physics import kernel as K
+from cprd_gym.physics.disturbances import Disturbance
+from cprd_gym.physics.dynamics import forward_acceleration
+from cprd_gym.physics.kinematics import jacobian, motor_angles
+from cprd_gym.physics.params import CPRDParams
+from cprd_gym.physics.simulator import build_system
+from cprd_gym.physics.trajectory import Move, Trajectory, paper_line
 
 
 def paired_rounds(
@@ -202,8 +159,6 @@ def main(argv: list[str] | None = None) -> None:
             "kernel, batch of 64": results["kernel, batch of 64, per system"][1],
         }
     if not args.no_env:
-        from .env_bench import print_env_bench
-
         ratios |= print_env_bench(c_ns, repeats=r)
     if ratios:
         print(f"\n{'issue 11 target':25s} {'ratio':>7s} {'target':>8s}")

@@ -12,11 +12,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .disturbances import Disturbance
-from .dynamics import ideal_voltage_along
-from .params import CPRDParams
-from .simulator import ControllerConfig
-from .trajectory import Trajectory, paper_line, random_point_to_point
+from cprd_gym.physics.disturbances import Disturbance
+from cprd_gym.physics.dynamics import ideal_voltage_along
+from cprd_gym.physics.params import CPRDParams
+from cprd_gym.physics.simulator import ControllerConfig
+from cprd_gym.physics.trajectory import Trajectory, paper_line, random_point_to_point
 
 
 def _finite(value: object) -> bool:
@@ -339,4 +339,13 @@ SCENARIOS: dict[str, Scenario] = {
         setpoint_bound=(0.25, 0.25, 0.25),
         params=CPRDParams(rope_model="elastic", load_share=1.0),
     ),
+}
+
+# The registered scenario ids and the SCENARIOS key each runs.
+ENV_IDS = {
+    "CPRD-v0": "default",
+    "CPRD-Paper1-v0": "paper1",
+    "CPRD-Paper2-v0": "paper2",
+    "CPRD-Saturating-v0": "saturating",
+    "CPRD-Elastic-v0": "elastic",
 }

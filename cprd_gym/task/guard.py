@@ -32,7 +32,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .params import ROPE_INCIDENCE, CPRDParams
+from cprd_gym.physics.params import ROPE_INCIDENCE, CPRDParams
 
 SWAY_TAU = 0.5  # [s]
 SWAY_LIMIT = 0.03  # [m/s] RMS disagreement above which the loop is held

@@ -10,21 +10,21 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from .core import TERM_NAMES, task_from_env_kwargs, termination_reason
-from .kernel import OBS_CLIP
+from cprd_gym.physics.kernel import OBS_CLIP
+from cprd_gym.task.batch import TERM_NAMES, task_from_env_kwargs, termination_reason
 
 
 class CPRDVectorEnv(VectorEnv):
     """``num_envs`` independent CPR-D episodes in one process, all stepped by one kernel call.
 
-    Same observation, action, reward and info as :class:`~cprd_gym.env.CPRDEnv` (infos as arrays
+    Same observation, action, reward and info as :class:`~cprd_gym.envs.single.CPRDEnv` (infos as arrays
     with a leading env axis). Autoreset mode: NEXT_STEP (the step after a sub-env ends resets it,
     returning its first observation with reward 0). Sub-env i is seeded with ``seed + i``.
 
     :param num_envs: number of systems.
     :param max_episode_steps: truncation limit (at most, and by default, the scenario's duration).
-    :param kwargs: the arguments of :class:`~cprd_gym.env.CPRDEnv` (the fields of
-        :class:`~cprd_gym.task_config.TaskConfig`; ``render_mode`` is ignored).
+    :param kwargs: the arguments of :class:`~cprd_gym.envs.single.CPRDEnv` (the fields of
+        :class:`~cprd_gym.task.config.TaskConfig`; ``render_mode`` is ignored).
     """
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -97,9 +97,9 @@ class CPRDVectorEnv(VectorEnv):
 
 def make_sb3_vec_env(env_id: str = "CPRD-v0", n_envs: int = 8, seed: int | None = None, **kwargs: Any):
     """An SB3 ``VecEnv`` over the native batched env (one process, one kernel call per step); for a
-    training mixture id (``cprd_gym.mixture.MIXTURES``) one such env per member scenario."""
-    from .mixture import MIXTURES, MixtureSB3VecEnv
-    from .sb3 import CPRDSB3VecEnv
+    training mixture id (``cprd_gym.envs.mixture.MIXTURES``) one such env per member scenario."""
+    from cprd_gym.envs.mixture import MIXTURES, MixtureSB3VecEnv
+    from cprd_gym.envs.sb3 import CPRDSB3VecEnv
 
     if env_id.split(":")[-1] in MIXTURES:
         return MixtureSB3VecEnv(env_id, n_envs, seed, **kwargs)

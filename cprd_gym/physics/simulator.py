@@ -6,12 +6,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import kernel as K
-from .disturbances import Disturbance
-from .dynamics import elastic_rest_angles
-from .kinematics import motor_angles
-from .params import CPRDParams
-from .trajectory import Trajectory
+from cprd_gym.physics import kernel as K
+from cprd_gym.physics.disturbances import Disturbance
+from cprd_gym.physics.dynamics import elastic_rest_angles
+from cprd_gym.physics.kinematics import motor_angles
+from cprd_gym.physics.params import CPRDParams
+from cprd_gym.physics.trajectory import Trajectory
 
 FRAMES = ("coupled", "uncoupled")
 
@@ -125,7 +125,7 @@ def pack_controller(model: CPRDParams, config: ControllerConfig, offset: np.ndar
 
 @dataclass
 class System:
-    """One packed closed-loop system, ready for :func:`cprd_gym.kernel.advance`.
+    """One packed closed-loop system, ready for :func:`cprd_gym.physics.kernel.advance`.
 
     Built by :func:`build_system`; ``state`` is mutated by the kernel.
     """

@@ -2,9 +2,9 @@
 
 :class:`TaskBatch` owns the packed arrays of N systems (plus N PD-only shadow systems when the
 reward compares against PD), turns actions into residuals, steps the kernel, and computes
-observations, reward terms, termination and info. :class:`~cprd_gym.env.CPRDEnv` is this with N = 1,
-:class:`~cprd_gym.vector.CPRDVectorEnv` and the SB3 adapter use it with N > 1. What a batch runs is
-one :class:`~cprd_gym.task_config.TaskConfig` (the envs' arguments, validated).
+observations, reward terms, termination and info. :class:`~cprd_gym.envs.single.CPRDEnv` is this with N = 1,
+:class:`~cprd_gym.envs.vector.CPRDVectorEnv` and the SB3 adapter use it with N > 1. What a batch runs is
+one :class:`~cprd_gym.task.config.TaskConfig` (the envs' arguments, validated).
 """
 
 from __future__ import annotations
@@ -15,11 +15,10 @@ from typing import Any
 
 import numpy as np
 
-from . import kernel as K
-from .disturbances import GUST_DT
-from .dynamics import ideal_voltage_along
-from .guard import IntegralGuard, Measurement
-from .kernel import (
+from cprd_gym.physics import kernel as K
+from cprd_gym.physics.disturbances import GUST_DT
+from cprd_gym.physics.dynamics import ideal_voltage_along
+from cprd_gym.physics.kernel import (
     CFG,
     CFG_WIDTH,
     MEM,
@@ -31,16 +30,15 @@ from .kernel import (
     S_STATUS,
     S_STEP,
     TERM_NAMES,
-    _observe,
-    _task_step,
+    observe_batch,
+    task_step,
 )
-from .kinematics import jacobian, motor_angles
-from .scenarios import Episode, Scenario, draw_episode, randomised_values
-from .simulator import Safety, build_system
+from cprd_gym.physics.kinematics import jacobian, motor_angles
+from cprd_gym.physics.simulator import Safety, build_system
 
 # The formulation's choices, the observation sets and the reward weights are declared with the
-# task's configuration (task_config.py); re-exported here (__all__), where callers have always found them.
-from .task_config import (
+# task's configuration (task/config.py); re-exported here (__all__), where callers have always found them.
+from cprd_gym.task.config import (
     ACTION_MODES,
     CONTEXT_FIELDS,
     CONTEXT_NAMES,
@@ -52,6 +50,8 @@ from .task_config import (
     RewardWeights,
     TaskConfig,
 )
+from cprd_gym.task.guard import IntegralGuard, Measurement
+from cprd_gym.task.scenarios import Episode, Scenario, draw_episode, randomised_values
 
 # log map of the integral mode: k = integral_gain * exp(INTEGRAL_LOG_RANGE (a - 1)), so a = -1, 0, 1 give
 # integral_gain / 400, / 20 and x 1 (0.05, 1 and 20 /s for integral_gain = 20)
@@ -66,7 +66,7 @@ _STATE_P, _AUX_P_REF, _AUX_THETA = K.STATE["p"], K.AUX["p_ref"], K.AUX["theta"]
 _AUX_THETA_REF, _AUX_U, _AUX_SAT = K.AUX["theta_ref"], K.AUX["u"], K.AUX["sat_frac"]
 # The observation's fields (OBS_FIELDS, PRIVILEGED_FIELD, OBS_DIM) and the reward terms (TERM_NAMES) are
 # declared in kernel.py, beside the compiled code that fills them; the observation sets and the context
-# fields the task layer appends (CONTEXT_FIELDS, filtered over CONTEXT_TAU) in task_config.py.
+# fields the task layer appends (CONTEXT_FIELDS, filtered over CONTEXT_TAU) in task/config.py.
 POS_ERROR = slice(K.O_POS_ERROR, K.O_POS_ERROR + 3)  # the camera error the context fields filter
 SATURATION = slice(K.O_SATURATION, K.O_SATURATION + 3)
 
@@ -88,16 +88,16 @@ def observation_columns(observe: str, privileged: bool) -> np.ndarray:
 class TaskBatch:
     """N residual-control episodes of one scenario, stepped together.
 
-    Either ``TaskBatch(config, num)`` with a :class:`~cprd_gym.task_config.TaskConfig`, or the keyword
+    Either ``TaskBatch(config, num)`` with a :class:`~cprd_gym.task.config.TaskConfig`, or the keyword
     form ``TaskBatch(scenario, num, **kwargs)``, which builds the configuration from the env's
-    arguments (``kwargs``: the fields of :class:`~cprd_gym.task_config.TaskConfig`, documented there).
+    arguments (``kwargs``: the fields of :class:`~cprd_gym.task.config.TaskConfig`, documented there).
 
-    :param config: a :class:`~cprd_gym.task_config.TaskConfig` or, for the keyword form, the scenario
+    :param config: a :class:`~cprd_gym.task.config.TaskConfig` or, for the keyword form, the scenario
         (a :class:`Scenario` or the key of one in ``SCENARIOS``).
     :param num: number of systems.
     :param safety: failure thresholds (default: no margin to the box, 5 cm below the anchor plane).
     :param weights: :class:`RewardWeights`, the keyword form's older spelling of ``reward_weights``.
-    :param kwargs: the other fields of :class:`~cprd_gym.task_config.TaskConfig` (keyword form only).
+    :param kwargs: the other fields of :class:`~cprd_gym.task.config.TaskConfig` (keyword form only).
     """
 
     def __init__(
@@ -257,7 +257,7 @@ class TaskBatch:
         self.dth[rows] = 0.0
         self.dth_rate[rows] = 0.0
         self._draw_noise(rng, i, ep.noise_factor)
-        _observe(
+        observe_batch(
             self.states[i : i + 1],
             self.plants[i : i + 1],
             self.trajs[i : i + 1],
@@ -316,7 +316,7 @@ class TaskBatch:
         """One compiled call for every system; False (nothing changed) when an action is not finite."""
         if self.guard is not None and np.all(np.isfinite(actions)):
             actions = self.guard.gate(actions)
-        stepped = _task_step(
+        stepped = task_step(
             actions,
             self.mem,
             self.gusts,

@@ -19,8 +19,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kinematics import jacobian, jacobian_dot_p_dot, rope_lengths, unit_vectors
-from .params import ROPE_INCIDENCE, CPRDParams
+from cprd_gym.physics.kinematics import jacobian, jacobian_dot_p_dot, rope_lengths, unit_vectors
+from cprd_gym.physics.params import ROPE_INCIDENCE, CPRDParams
 
 
 def gravity(params: CPRDParams) -> np.ndarray:

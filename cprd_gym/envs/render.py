@@ -21,7 +21,7 @@ import sys
 
 import numpy as np
 
-from .params import CPRDParams
+from cprd_gym.physics.params import CPRDParams
 
 FRAME_SIZE = (640, 480)  # width, height [pixels] of render_mode="rgb_array"
 DPI = 100

@@ -1,6 +1,6 @@
 """Env throughput: ``gymnasium.make`` single env and the native vector env, next to the C limit.
 
-Called by ``python -m cprd_gym.bench`` (or ``python -m cprd_gym.env_bench``).
+Called by ``python -m cprd_gym.experiments.bench`` (or ``python -m cprd_gym.experiments.env_bench``).
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import time
 import gymnasium as gym
 import numpy as np
 
-from . import ENV_IDS  # noqa: F401 - registers the ids
+from cprd_gym.experiments.c_limit import c_limit_ns
 
 
 def single_env_steps_per_second(
@@ -82,6 +82,4 @@ def print_env_bench(c_ns: float | None, substeps: int = 100, repeats: int = 3) -
 
 
 if __name__ == "__main__":
-    from .bench import c_limit_ns
-
     print_env_bench(c_limit_ns())

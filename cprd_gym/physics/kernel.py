@@ -12,12 +12,12 @@ controller's reference frame (inverse kinematics, Jacobian, nominal voltage) use
 radii and motor constants, so calibration error can be simulated. Encoders measure the true motor
 angles plus a constant offset (set by homing at the start pose).
 
-Equations: see :mod:`cprd_gym.dynamics` (the numpy reference this kernel is tested against).
+Equations: see :mod:`cprd_gym.physics.dynamics` (the numpy reference this kernel is tested against).
 Integration: semi-implicit Euler at dt, as in the paper's 10 kHz loop. Rope models: ``rigid`` (the
 paper; the motor angles follow the carrier's pose and the accelerations come from one exact 3x3 solve)
 or ``elastic`` (motors and carrier each have their own state, coupled by spring-damper ropes with
 explicit forces; ``n_inner`` semi-implicit Euler steps of dt / n_inner per control substep, chosen by
-:func:`cprd_gym.simulator.elastic_inner_steps` so that stiff ropes stay stable while the PD and the
+:func:`cprd_gym.physics.simulator.elastic_inner_steps` so that stiff ropes stay stable while the PD and the
 wind are held for the 10 kHz substep). An actuation delay of ``delay`` whole substeps shifts every
 residual the agent sends by that much.
 
@@ -727,8 +727,8 @@ ADVANCE_ARGS = """Arguments of :func:`advance`:
 
 :param state: (NS,) system state, updated in place.
 :param plant, ctrl: (NP,), (NQ,) packed true plant and controller model.
-:param traj: packed :class:`~cprd_gym.trajectory.Trajectory`.
-:param spec, gust: packed disturbance (see :mod:`cprd_gym.disturbances`).
+:param traj: packed :class:`~cprd_gym.physics.trajectory.Trajectory`.
+:param spec, gust: packed disturbance (see :mod:`cprd_gym.physics.disturbances`).
 :param du: (3,) voltage residual added to the PD output before saturation [V].
 :param dth: (3,) residual added to the PD's motor-angle reference at the first substep [rad].
 :param dth_rate: (3,) rate of that residual [rad/s]: it ramps as dth + dth_rate (t - t_start), so a
@@ -888,7 +888,7 @@ E_POS, E_VEL, E_TH, E_THD = 0.01, 0.2, 0.01, 0.1
 E_VREF, E_PREVIEW1, E_PREVIEW2, E_WIND = 0.5, 0.05, 0.15, 100.0
 OBS_CLIP = 10.0
 PREVIEW_NEAR, PREVIEW_FAR = 0.1, 0.3  # reference preview horizons in the observation [s]
-# Observation layout (name, size, meaning, unit, scale): the only declaration. _observe fills it,
+# Observation layout (name, size, meaning, unit, scale): the only declaration. observe_batch fills it,
 # core.OBS_FIELDS is this, and a test checks the env docstring's table against it.
 OBS_FIELDS = (
     ("pos_error", 3, "measured carrier position minus reference", "m", E_POS),
@@ -941,7 +941,7 @@ def _clip_observation(o):
 
 
 @njit(cache=True, error_model="numpy")
-def _observe(states, plants, trajs, aux, residual, noise, steps, pos_noise, vel_noise, duration, privileged, out):
+def observe_batch(states, plants, trajs, aux, residual, noise, steps, pos_noise, vel_noise, duration, privileged, out):
     """Observation of every system (layout ``OBS_FIELDS``, then ``PRIVILEGED_FIELD`` if privileged)."""
     ref1 = np.empty(REF_WIDTH)
     ref2 = np.empty(REF_WIDTH)
@@ -1219,7 +1219,7 @@ def _physics_substeps(mem, gusts, n_sub):
 @njit(cache=True, inline="always", error_model="numpy")
 def _observation(mem, noise, steps, cfg, obs):
     num = int(cfg[C_NUM])
-    _observe(
+    observe_batch(
         mem[:num, M_S0:M_S1],
         mem[:num, M_P0:M_P1],
         mem[:num, M_T0:M_T1],
@@ -1269,7 +1269,7 @@ def _reward_terms(actions, mem, cfg, terms, reward, failed_before):
 
 
 @njit(cache=True, error_model="numpy")
-def _task_step(actions, mem, gusts, noise, slice_noise, cfg, steps, clipped, obs, terms, reward):
+def task_step(actions, mem, gusts, noise, slice_noise, cfg, steps, clipped, obs, terms, reward):
     """One agent step for every system, like dm_control's ``Environment.step``: apply the action, the
     physics substeps, then observation and reward terms; termination is each row's ``S_STATUS``.
 

@@ -8,10 +8,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .core import TaskBatch
-from .kernel import AUX, OBS_CLIP, S_STEP, STATE
-from .scenarios import Scenario
-from .task_config import TaskConfig
+from cprd_gym.physics.kernel import AUX, OBS_CLIP, S_STEP, STATE
+from cprd_gym.task.batch import TaskBatch
+from cprd_gym.task.config import TaskConfig
+from cprd_gym.task.scenarios import Scenario
 
 
 class CPRDEnv(gym.Env):
@@ -82,7 +82,7 @@ class CPRDEnv(gym.Env):
     30-32, and the wind when privileged; 24 entries): a policy then cannot key on where the robot is,
     when, or on features its training task never exercised (saturation), which is what lets one agent
     transfer between scenarios. ``observe="errors_sat"`` adds the saturation (27 entries);
-    ``observe="errors_context"`` (the default training formulation, ``cprd_gym.tasks``) adds to that,
+    ``observe="errors_context"`` (the default training formulation, ``cprd_gym.task.formulation``) adds to that,
     last, two context fields filtered by the task layer over 0.5 s from the observed camera error
     (scale 0.01 m): ``error_trend`` (its low-pass) and ``error_roughness`` (the RMS of its change per
     period), 33 entries: they tell a steady bias (which integral action removes) from noise, lag and
@@ -109,7 +109,7 @@ class CPRDEnv(gym.Env):
     ## Starting State
     The carrier rests at the start of its reference; the encoders are homed there. Per episode the
     scenario draws the reference (random feasible point-to-point moves or the paper's line), the wind
-    realisation, the plant's parameters and its calibration error (see ``cprd_gym.scenarios``). With
+    realisation, the plant's parameters and its calibration error (see ``cprd_gym.task.scenarios``). With
     elastic ropes the motors start at the static stretch that holds the carrier there.
 
     ## Episode End
@@ -126,10 +126,10 @@ class CPRDEnv(gym.Env):
     cartesian_rate=0.3, integral_gain=10.0, integral_map="linear", integral_period=None,
     integral_dead_zone=0.0, integral_base_gain=0.0, integral_guard=False, reward="tracking",
     reward_weights=None, privileged=False, feedforward=None, randomize=None, observe="full",
-    render_mode=None)``; see :class:`cprd_gym.task_config.TaskConfig` for their meaning
+    render_mode=None)``; see :class:`cprd_gym.task.config.TaskConfig` for their meaning
     (``feedforward=True`` turns the inner loop into PD + u^o).
 
-    ``randomize=True`` (or a mapping of :class:`cprd_gym.scenarios.Randomization` fields) draws, at
+    ``randomize=True`` (or a mapping of :class:`cprd_gym.task.scenarios.Randomization` fields) draws, at
     every reset and from ``np_random``, on top of the scenario's own spreads: carrier mass (+-20 %),
     every motor constant (+-10 %, per motor), rope stiffness EA (log-uniform within x1.5, elastic
     ropes), a factor 0.5-2 on the sensor noise, and an actuation delay of 0-20 substeps (0-2 ms) on
@@ -142,7 +142,7 @@ class CPRDEnv(gym.Env):
       ``integral_map``, ``integral_period`` (the integral loop samples the camera faster than the agent
       decides), ``integral_dead_zone``, ``integral_base_gain``, ``integral_guard``
       (``info["integral_guard_holding"]``), the ``errors_sat`` / ``errors_context`` observation sets, the
-      training mixture ``CPRD-Mix-v0`` and the ``-Gain`` task ids (``cprd_gym.tasks``); the failure
+      training mixture ``CPRD-Mix-v0`` and the ``-Gain`` task ids (``cprd_gym.task.formulation``); the failure
       penalty is charged once.
     """
 
@@ -215,7 +215,7 @@ class CPRDEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
-        from .render import Renderer
+        from cprd_gym.envs.render import Renderer
 
         ep = self.task.episodes[0]
         if self._renderer is None or self._renderer_episode is not ep:

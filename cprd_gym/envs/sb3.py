@@ -10,10 +10,10 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from .core import task_from_env_kwargs, termination_reason
-from .kernel import OBS_CLIP
+from cprd_gym.physics.kernel import OBS_CLIP
+from cprd_gym.task.batch import task_from_env_kwargs, termination_reason
 
-CPRD_ENTRY_POINT = "cprd_gym.env:CPRDEnv"
+CPRD_ENTRY_POINT = "cprd_gym.envs.single:CPRDEnv"
 
 
 class OneProcessVecEnv(VecEnv):
@@ -44,7 +44,7 @@ class CPRDSB3VecEnv(OneProcessVecEnv):
     episode statistics.
 
     :param env_id: a registered CPR-D id (its registered kwargs are used, then ``kwargs``: the fields of
-        :class:`~cprd_gym.task_config.TaskConfig`).
+        :class:`~cprd_gym.task.config.TaskConfig`).
     :param n_envs: number of systems.
     :param seed: sub-env i is seeded with seed + i.
     :param fixed_episodes: re-seed on every ``reset()``, so that each evaluation replays the same

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kernel import SPEC, SPEC_WIDTH, ar1_filter, pack
+from cprd_gym.physics.kernel import SPEC, SPEC_WIDTH, ar1_filter, pack
 
 GUST_DT = 1e-3  # gust samples every 1 ms; gust bandwidths are a few Hz at most
 

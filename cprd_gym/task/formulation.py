@@ -5,7 +5,7 @@ mode, 10 ms, full observation), on which ``agents.benchmark`` evaluates every co
 arguments that controller declares. The **default training formulation** of ``configs/sac.yaml``
 (``DEFAULT_FORMULATION``: integral action with the gain as the action on top of PD + feedforward, the
 loop sampling the camera every 10 ms under the gain chosen every 50 ms and held by the runtime guard
-where it would hurt (``cprd_gym.guard``), the ``errors_context`` observation, reward relative to that
+where it would hurt (``cprd_gym.task.guard``), the ``errors_context`` observation, reward relative to that
 PD + feedforward) is
 registered as its own ids: ``CPRD-Mix-v0`` (the training mixture) and, per benchmark scenario,
 ``TASK_IDS`` (``CPRD-Gain-v0``, ``CPRD-Paper1-Gain-v0`` ...). A zero action there is PD + u^o.
@@ -38,8 +38,19 @@ TASK_IDS: dict[str, str] = {
 def benchmark_scenario(env_id: str) -> str:
     """The benchmark scenario id behind any registered CPR-D id: itself for a scenario id, the scenario
     of a task id (``CPRD-Gain-v0`` -> ``CPRD-v0``), a training mixture's first member."""
-    from .mixture import MIXTURES
-
     env_id = env_id.split(":")[-1]
     env_id = TASK_IDS.get(env_id, env_id)
     return MIXTURES.get(env_id, (env_id,))[0]
+
+
+MIXTURES: dict[str, tuple[str, ...]] = {
+    "CPRD-Mix-v0": ("CPRD-v0", "CPRD-Saturating-v0", "CPRD-Elastic-v0"),
+}
+
+
+def members_of(env_id: str) -> tuple[str, ...]:
+    """The member scenario ids of a mixture id."""
+    env_id = env_id.split(":")[-1]
+    if env_id not in MIXTURES:
+        raise ValueError(f"unknown mixture id {env_id!r}; valid: {sorted(MIXTURES)}")
+    return MIXTURES[env_id]

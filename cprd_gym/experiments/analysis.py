@@ -1,6 +1,6 @@
 """Workspace, singularity, tension-feasibility and sensitivity analysis (the paper's future work).
 
-``python -m cprd_gym.analysis --out DIR`` writes PNG heatmaps over the box at several heights and a
+``python -m cprd_gym.experiments.analysis --out DIR`` writes PNG heatmaps over the box at several heights and a
 Markdown summary (``DIR/analysis.md``): the condition number of J_d, the static segment tensions that
 hold the carrier (and where some segment would have to push), the voltage needed to hold, and the
 voltage needed to move at the paper's peak speed against the paper's peak wind, compared with u_max.
@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from .atomic import atomic_write
-from .dynamics import load_force, load_torque, segment_tensions
-from .kinematics import jacobian, jacobian_dot_p_dot
-from .paper import metrics, run_example
-from .params import CPRDParams
-from .trajectory import PAPER_PEAK_SPEED
+from cprd_gym.atomic import atomic_write
+from cprd_gym.experiments.paper import metrics, run_example
+from cprd_gym.physics.dynamics import load_force, load_torque, segment_tensions
+from cprd_gym.physics.kinematics import jacobian, jacobian_dot_p_dot
+from cprd_gym.physics.params import CPRDParams
+from cprd_gym.physics.trajectory import PAPER_PEAK_SPEED
 
 HEIGHTS = (-0.2, -0.6, -1.0, -1.4, -1.8)
 PAPER_WIND_PEAK = 200.0  # max of 100 (sin 4 pi t + sin 32 pi t) is just below 200 N
@@ -133,7 +133,7 @@ ELASTIC_WINDS = (0.0, 50.0, 100.0)
 def elastic_study(log_every: int = 10) -> list[dict]:
     """Example 1 with elastic ropes (load_share = 1) across rope stiffness EA and wind amplitude,
     next to the rigid model: tracking error, deviation from the rigid run, tensions, slack."""
-    from .kernel import STATUS_NAMES
+    from cprd_gym.physics.kernel import STATUS_NAMES
 
     rows = []
     for wind in ELASTIC_WINDS:

@@ -3,7 +3,7 @@ paper's two fixed Examples is out of distribution for an agent trained on it.
 
 A mixture id is a **training task**, not a benchmark scenario: the benchmark still reports the five
 scenarios one by one. It is registered with the default training formulation
-(:data:`cprd_gym.tasks.DEFAULT_FORMULATION`). ``CPRD-Mix-v0`` mixes ``CPRD-v0`` (calibration error:
+(:data:`cprd_gym.task.formulation.DEFAULT_FORMULATION`). ``CPRD-Mix-v0`` mixes ``CPRD-v0`` (calibration error:
 integral action pays), ``CPRD-Saturating-v0`` (fast moves at an 8 V limit: it hurts) and
 ``CPRD-Elastic-v0`` (elastic ropes, sway and slack: high gains lose the carrier). The paper's
 Examples stay out of training.
@@ -21,19 +21,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from .sb3 import CPRDSB3VecEnv, OneProcessVecEnv
-
-MIXTURES: dict[str, tuple[str, ...]] = {
-    "CPRD-Mix-v0": ("CPRD-v0", "CPRD-Saturating-v0", "CPRD-Elastic-v0"),
-}
-
-
-def members_of(env_id: str) -> tuple[str, ...]:
-    """The member scenario ids of a mixture id."""
-    env_id = env_id.split(":")[-1]
-    if env_id not in MIXTURES:
-        raise ValueError(f"unknown mixture id {env_id!r}; valid: {sorted(MIXTURES)}")
-    return MIXTURES[env_id]
+from cprd_gym.envs.sb3 import CPRDSB3VecEnv, OneProcessVecEnv
+from cprd_gym.task.formulation import MIXTURES, members_of  # noqa: F401 - re-exported
 
 
 def split(n_envs: int, n_members: int) -> list[int]:
@@ -44,7 +33,7 @@ def split(n_envs: int, n_members: int) -> list[int]:
 class CPRDMixtureEnv(gym.Env):
     """One CPR-D env per member scenario; each episode runs on a member drawn from ``np_random``.
 
-    Same action and observation spaces and the same arguments as :class:`~cprd_gym.env.CPRDEnv`
+    Same action and observation spaces and the same arguments as :class:`~cprd_gym.envs.single.CPRDEnv`
     (every member gets them); ``info["scenario"]`` names the episode's member.
 
     :param members: member env ids (default: the registered mixture's).
@@ -53,7 +42,7 @@ class CPRDMixtureEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
 
     def __init__(self, members: tuple[str, ...] = MIXTURES["CPRD-Mix-v0"], **kwargs: Any) -> None:
-        from .env import CPRDEnv
+        from cprd_gym.envs.single import CPRDEnv
 
         if not members:
             raise ValueError("members must name at least one CPR-D scenario id")
@@ -84,7 +73,7 @@ class CPRDMixtureEnv(gym.Env):
 
 
 class MixtureSB3VecEnv(OneProcessVecEnv):
-    """SB3 ``VecEnv`` over one :class:`~cprd_gym.sb3.CPRDSB3VecEnv` per member (contiguous blocks of
+    """SB3 ``VecEnv`` over one :class:`~cprd_gym.envs.sb3.CPRDSB3VecEnv` per member (contiguous blocks of
     sub-envs; global sub-env i is seeded with seed + i, as in a single-scenario env).
 
     :param env_id: a mixture id of ``MIXTURES``.

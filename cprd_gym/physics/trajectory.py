@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .kernel import MAX_SEGMENTS, MOVE, SEGMENT_WIDTH, TRAJ_MOVES, TRAJ_N_MOVES, TRAJ_WIDTH
-from .params import CPRDParams
+from cprd_gym.physics.kernel import MAX_SEGMENTS, MOVE, SEGMENT_WIDTH, TRAJ_MOVES, TRAJ_N_MOVES, TRAJ_WIDTH
+from cprd_gym.physics.params import CPRDParams
 
 PAPER_START = (0.3, 1.8, -0.2)
 PAPER_END = (0.9, 1.2, -0.9)

@@ -1,8 +1,8 @@
 """The task's configuration: every argument of the CPR-D envs declared once, with its default.
 
-:class:`TaskConfig` is the one record of what the single env (:class:`~cprd_gym.env.CPRDEnv`), the
+:class:`TaskConfig` is the one record of what the single env (:class:`~cprd_gym.envs.single.CPRDEnv`), the
 native vector env and the SB3 adapter accept; it validates itself when built (one-line
-``ValueError`` naming the argument) and resolves what the task layer (:class:`~cprd_gym.core.TaskBatch`)
+``ValueError`` naming the argument) and resolves what the task layer (:class:`~cprd_gym.task.batch.TaskBatch`)
 needs from it: the scenario with its feedforward override, the substeps per agent step, the
 integral loop's samples per step, the setpoint bounds, the randomisation and the reward weights.
 The formulation's choices (action modes, observation sets, reward modes) are declared here too.
@@ -18,8 +18,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from .kernel import E_POS, OBS_FIELDS
-from .scenarios import SCENARIOS, Randomization, Scenario
+from cprd_gym.physics.kernel import E_POS, OBS_FIELDS
+from cprd_gym.task.scenarios import SCENARIOS, Randomization, Scenario
 
 ACTION_MODES = ("cartesian", "integral", "setpoint", "voltage")
 INTEGRAL_MAPS = ("linear", "log")
@@ -93,7 +93,7 @@ class ResolvedTask(NamedTuple):
 class TaskConfig:
     """The arguments of the CPR-D envs (``gymnasium.make("CPRD-v0", **kwargs)``), validated when built.
 
-    :param scenario: a :class:`~cprd_gym.scenarios.Scenario` or the key of one in ``SCENARIOS``.
+    :param scenario: a :class:`~cprd_gym.task.scenarios.Scenario` or the key of one in ``SCENARIOS``.
     :param agent_period: seconds per agent step; a whole multiple of the physics dt.
     :param action_mode: ``"cartesian"`` (the action is the rate of an offset dp of the Cartesian
         reference; the PD's motor-angle reference gets J_model(p^o) dp, first order in dp),
@@ -137,12 +137,12 @@ class TaskConfig:
     :param integral_guard: hold the ``integral`` mode's loop (gain 0, its offset kept), whatever the
         action, until the low-passed camera error has exceeded 2 mm once, and while the camera sees sway
         (its velocity disagrees with the encoders' by more than 3 cm/s RMS) or the motors have saturated
-        recently (``cprd_gym.guard``); needs ``integral_map="linear"``. The other action modes ignore it.
+        recently (``cprd_gym.task.guard``); needs ``integral_map="linear"``. The other action modes ignore it.
     :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
     :param reward_weights: None (the defaults) or a mapping of :class:`RewardWeights` fields.
     :param privileged: observe the wind force.
     :param feedforward: override the scenario's PD feedforward (PD + u^o baseline); None keeps it.
-    :param randomize: domain randomisation at every reset (:class:`~cprd_gym.scenarios.Randomization`):
+    :param randomize: domain randomisation at every reset (:class:`~cprd_gym.task.scenarios.Randomization`):
         None or False (off), True (the documented defaults) or a mapping of its fields.
     :param observe: observation set, ``"full"`` (every field of ``OBS_FIELDS``) or ``"errors"``
         (without the reference position, the PD command, saturation and the phase), ``"errors_sat"``

@@ -1,0 +1,45 @@
+"""Registration of the CPR-D ids with Gymnasium: the five benchmark scenarios (the env's own
+defaults), the training mixtures and the default formulation's task ids (``cprd_gym.task.formulation``)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+from cprd_gym.task.formulation import DEFAULT_FORMULATION, MIXTURES, TASK_IDS
+from cprd_gym.task.scenarios import ENV_IDS, SCENARIOS
+
+
+def register() -> None:
+    """Register every CPR-D id not yet in Gymnasium's registry (idempotent)."""
+    for env_id, key in ENV_IDS.items():
+        if env_id in gym.registry:
+            continue
+        steps = round(SCENARIOS[key].duration / 0.01)
+        gym.register(
+            id=env_id,
+            entry_point="cprd_gym.envs.single:CPRDEnv",
+            vector_entry_point="cprd_gym.envs.vector:CPRDVectorEnv",
+            max_episode_steps=steps,
+            kwargs={"scenario": key},
+        )
+    period = DEFAULT_FORMULATION["agent_period"]
+    for env_id, members in MIXTURES.items():
+        if env_id not in gym.registry:
+            steps = max(round(SCENARIOS[gym.registry[m].kwargs["scenario"]].duration / period) for m in members)
+            gym.register(
+                id=env_id,
+                entry_point="cprd_gym.envs.mixture:CPRDMixtureEnv",
+                vector_entry_point=None,
+                max_episode_steps=steps,
+                kwargs={"members": members, **DEFAULT_FORMULATION},
+            )
+    for env_id, scenario_id in TASK_IDS.items():
+        if env_id not in gym.registry:
+            key = ENV_IDS[scenario_id]
+            gym.register(
+                id=env_id,
+                entry_point="cprd_gym.envs.single:CPRDEnv",
+                vector_entry_point="cprd_gym.envs.vector:CPRDVectorEnv",
+                max_episode_steps=round(SCENARIOS[key].duration / period),
+                kwargs={"scenario": key, **DEFAULT_FORMULATION},
+            )

@@ -1,0 +1,51 @@
+"""The plain-C limit: ``shared/bench/limit.c`` (the same model in a plain C loop), compiled with
+``gcc -O2 -march=native`` and timed in ns per 10 kHz substep, for the speed benchmarks to divide by."""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+
+def find_limit_c() -> Path | None:
+    """``shared/bench/limit.c`` beside the repository (or $CPRD_LIMIT_C)."""
+    env = os.environ.get("CPRD_LIMIT_C")
+    candidates = [Path(env)] if env else []
+    here = Path(__file__).resolve()
+    candidates += [parent / "shared" / "bench" / "limit.c" for parent in here.parents]
+    return next((c for c in candidates if c.is_file()), None)
+
+
+class CLoop:
+    """``limit.c`` compiled once; each :meth:`run` times one invocation (ns per substep)."""
+
+    def __init__(self, exe: Path, tmp: tempfile.TemporaryDirectory) -> None:
+        self.exe, self._tmp = exe, tmp
+
+    @classmethod
+    def build(cls, source: Path | None = None) -> CLoop | None:
+        """Compile the C loop; None without gcc or the source."""
+        source = source or find_limit_c()
+        if source is None or shutil.which("gcc") is None:
+            return None
+        tmp = tempfile.TemporaryDirectory()
+        exe = Path(tmp.name) / "limit"
+        subprocess.run(["gcc", "-O2", "-march=native", str(source), "-o", str(exe), "-lm"], check=True)
+        return cls(exe, tmp)
+
+    def run(self) -> float:
+        out = subprocess.run([str(self.exe)], check=True, capture_output=True, text=True).stdout
+        match = re.search(r"([0-9.]+) ns/substep", out)
+        if not match:
+            raise RuntimeError(f"limit.c printed no timing: {out!r}")
+        return float(match.group(1))
+
+
+def c_limit_ns(source: Path | None = None, repeats: int = 3) -> float | None:
+    """Compile and run the C loop (best of ``repeats``); ns per substep, or None without gcc or source."""
+    loop = CLoop.build(source)
+    return None if loop is None else min(loop.run() for _ in range(repeats))
