@@ -23,6 +23,25 @@ def golden_and_now():
     return stored, make_golden.episodes()
 
 
+# On another CPU kind than the golden file's, the kernel's fastmath flags may change last bits (see
+# make_golden.machine); there every array must agree to this relative tolerance instead, and the
+# SHA-256 of a full-resolution log, which no tolerance can compare, is left to its thinned log.
+OTHER_MACHINE_RTOL = 1e-9
+HASH_SUFFIX = "full_log_sha256"
+
+
+def beyond_tolerance(stored: np.ndarray, now: np.ndarray, rtol: float = OTHER_MACHINE_RTOL) -> bool:
+    """True when ``now`` differs from ``stored`` by more than ``rtol`` of the array's largest magnitude
+    (NaN where NaN, same shape)."""
+    stored, now = np.asarray(stored), np.asarray(now)
+    if stored.shape != now.shape or stored.dtype.kind != "f":
+        return make_golden.digest(stored) != make_golden.digest(now)
+    if not np.array_equal(np.isnan(stored), np.isnan(now)):
+        return True
+    scale = np.nanmax(np.abs(stored), initial=0.0)
+    return bool(np.nanmax(np.abs(stored - now), initial=0.0) > rtol * scale)
+
+
 def test_every_recorded_array_is_bit_identical_to_the_golden_file(golden_and_now):
     golden, now = golden_and_now
     keys = golden["keys"].tolist()
@@ -31,14 +50,26 @@ def test_every_recorded_array_is_bit_identical_to_the_golden_file(golden_and_now
         f"new {sorted(set(now) - set(keys))[:10]}"
     )
     differing = [k for k, d in zip(keys, golden["digests"], strict=True) if make_golden.digest(now[k]) != d]
+    if str(golden["machine"]) != make_golden.machine():
+        differing = [
+            k for k in differing if not k.endswith(HASH_SUFFIX) and beyond_tolerance(golden[f"full:{k}"], now[k])
+        ]
     details = []
     for key in differing[:20]:
-        full = golden.get(f"full:{key}")
-        if full is not None and full.shape == np.shape(now[key]) and full.dtype.kind == "f":
+        full = golden[f"full:{key}"]
+        if full.shape == np.shape(now[key]) and full.dtype.kind == "f":
             details.append(f"{key}: max |diff| {np.nanmax(np.abs(full - now[key])):.3g}")
         else:
             details.append(key)
     assert not differing, f"{len(differing)} of {len(keys)} arrays differ from the golden file:\n" + "\n".join(details)
+
+
+def test_the_tolerance_of_another_machine_catches_more_than_last_bits():
+    a = np.array([1.0, -2.0, np.nan, 300.0])
+    assert not beyond_tolerance(a, a * (1 + 1e-13))
+    assert beyond_tolerance(a, a + np.array([0.0, 1e-6, 0.0, 0.0]))
+    assert beyond_tolerance(a, np.array([1.0, -2.0, 0.0, 300.0]))
+    assert beyond_tolerance(a, a[:3])
 
 
 def test_the_golden_file_covers_every_id_mode_rope_model_and_randomisation(golden_and_now):

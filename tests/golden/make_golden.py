@@ -6,7 +6,7 @@ unchanged" for every refactor and speed-up, so regenerating it to make a failing
 exactly the change the test exists to catch. Say in the commit why the episodes changed.
 
 What is recorded (each array compared as float64 with ``np.array_equal``, through a 64-bit digest of
-its values so that the file stays small; rewards and the logs are also stored whole):
+its values, on a machine of the kind that wrote the file; every array is also stored whole):
 
 - every registered CPR-D id x action mode x randomisation on/off, through ``gymnasium.make`` (with
   its default wrappers), ``gymnasium.make_vec`` (the native vector env, with autoresets) and
@@ -196,16 +196,24 @@ def digest(array: np.ndarray) -> np.uint64:
     return np.frombuffer(h.digest()[:8], dtype=np.uint64)[0]
 
 
-def kept_in_full(key: str) -> bool:
-    """Arrays stored whole (small, and what a reader wants to see when a digest differs)."""
-    return key.endswith("/reward") or key.startswith(("example/", "simulate/"))
+def machine() -> str:
+    """The CPU kind numba compiles for: its name and vector features. The kernel's fastmath flags
+    (``contract``, ``reassoc``: see ``cprd_gym.physics.kernel``) let LLVM fuse and reorder sums for
+    the target, so the last bits of some figures depend on it (measured: the elastic-rope statistics
+    differ between the machines of 2026-12-16 and the znver3 AVX2 machine of 2026-12-17; positions,
+    rewards and every rigid-rope array agree bit for bit)."""
+    import llvmlite.binding as llvm
+
+    features = llvm.get_host_cpu_features()
+    vector = sorted(k for k, on in features.items() if on and k.startswith(("avx", "fma", "sse4")))
+    return f"{llvm.get_host_cpu_name()}:{'+'.join(vector)}"
 
 
 def main() -> None:
     record = episodes()
     keys = sorted(record)
     arrays = {"keys": np.asarray(keys), "digests": np.asarray([digest(record[k]) for k in keys], dtype=np.uint64)}
-    arrays |= {f"full:{k}": record[k] for k in keys if kept_in_full(k)}
+    arrays |= {"machine": np.asarray(machine())} | {f"full:{k}": record[k] for k in keys}
     fd, tmp = tempfile.mkstemp(dir=GOLDEN.parent, suffix=".npz")
     os.close(fd)
     np.savez_compressed(tmp, **arrays)
