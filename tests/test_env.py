@@ -466,3 +466,27 @@ def test_integral_period_is_ignored_by_modes_without_an_integral_loop():
     plain = _integral_rollout("CPRD-v0", {"action_mode": "cartesian"}, actions)
     carried = _integral_rollout("CPRD-v0", {"action_mode": "cartesian", "integral_period": 0.005}, actions)
     assert all(np.array_equal(x[0], y[0]) and x[1] == y[1] for x, y in zip(plain, carried, strict=True))
+
+
+def test_the_context_set_without_saturation_is_the_context_set_minus_its_saturation_columns():
+    from cprd_gym.physics.kernel import OBS_FIELDS
+    from cprd_gym.task.config import OBSERVATION_SETS
+
+    assert OBSERVATION_SETS["errors_context_nosat"] == tuple(
+        f for f in OBSERVATION_SETS["errors_context"] if f != "saturation"
+    )
+    kwargs = {"action_mode": "integral", "agent_period": 0.05, "integral_period": 0.01, "integral_guard": True}
+    both = [gym.make("CPRD-Paper2-v0", observe=o, **kwargs) for o in ("errors_context", "errors_context_nosat")]
+    widths = {name: width for name, width, *_ in OBS_FIELDS}
+    start = sum(
+        widths[f] for f in OBSERVATION_SETS["errors_context"][: OBSERVATION_SETS["errors_context"].index("saturation")]
+    )
+    keep = np.r_[0:start, start + widths["saturation"] : both[0].observation_space.shape[0]]
+    observations = [env.reset(seed=5)[0] for env in both]
+    dropped = []
+    for action in np.random.default_rng(1).uniform(-1, 1, (60, 3)).astype(np.float32):
+        np.testing.assert_array_equal(observations[0][keep], observations[1])
+        dropped.append(observations[0][start : start + widths["saturation"]])
+        observations = [env.step(action)[0] for env in both]
+    assert np.any(np.asarray(dropped) > 0)  # the columns left out carried the motors' saturation
+    assert both[1].observation_space.shape[0] == both[0].observation_space.shape[0] - widths["saturation"]

@@ -86,7 +86,8 @@ class CPRDEnv(gym.Env):
     last, two context fields filtered by the task layer over 0.5 s from the observed camera error
     (scale 0.01 m): ``error_trend`` (its low-pass) and ``error_roughness`` (the RMS of its change per
     period), 33 entries: they tell a steady bias (which integral action removes) from noise, lag and
-    sway (which it amplifies).
+    sway (which it amplifies). ``observe="errors_context_nosat"`` is that without the saturation (30
+    entries), for a policy under the integral guard, which holds the loop where motors saturate.
 
     ## Rewards
     The reward is the sum of named terms, each returned in ``info["reward_terms"]``:

@@ -55,6 +55,9 @@ OBSERVATION_SETS = {
     "errors_sat": (*_ERRORS, "saturation", "residual"),
     # "errors_sat" plus the context fields (bias vs noise, lag and sway), which the task layer appends last
     "errors_context": (*_ERRORS, "saturation", "residual", *CONTEXT_NAMES),
+    # "errors_context" without the saturation, for a policy under the integral guard: the guard holds
+    # the loop where motors saturate, so in training the saturation's weights never see a consequence.
+    "errors_context_nosat": (*_ERRORS, "residual", *CONTEXT_NAMES),
 }
 
 
@@ -145,8 +148,8 @@ class TaskConfig:
     :param randomize: domain randomisation at every reset (:class:`~cprd_gym.task.scenarios.Randomization`):
         None or False (off), True (the documented defaults) or a mapping of its fields.
     :param observe: observation set, ``"full"`` (every field of ``OBS_FIELDS``) or ``"errors"``
-        (without the reference position, the PD command, saturation and the phase), ``"errors_sat"``
-        or ``"errors_context"`` (``OBSERVATION_SETS``).
+        (without the reference position, the PD command, saturation and the phase), ``"errors_sat"``,
+        ``"errors_context"`` or ``"errors_context_nosat"`` (``OBSERVATION_SETS``).
     """
 
     scenario: Scenario | str = "default"
