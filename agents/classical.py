@@ -48,6 +48,37 @@ def policy_for(kind: str, gain: float | None = None) -> tuple[Any, dict[str, Any
     return CartesianIntegralPolicy(gain=gain, name=label(kind, gain)), env_kwargs
 
 
+class ConstantAction:
+    """A policy that always outputs ``action`` (in the ``integral`` mode: the gain / 10 /s)."""
+
+    def __init__(self, action: float) -> None:
+        self.action = action
+
+    def predict(self, obs, state=None, episode_start=None, deterministic: bool = True):
+        return np.full(3, self.action, dtype=np.float32), state
+
+
+# The guarded loop at a constant gain: the default formulation (integral action under the runtime
+# guard, cprd_gym.task.guard) with its action fixed at 0.7 (k = 7 /s). A reference row beside the
+# ladder, not a bar: its guard was designed in this project and chosen on validation seeds.
+GUARDED_REFERENCE_ACTION = 0.7
+
+
+def guarded_reference():
+    """The ``guarded PD+FF+I k=7`` reference row (``kind="reference"``)."""
+    from cprd_gym.task.formulation import DEFAULT_FORMULATION
+
+    from .evaluation import Controller
+
+    gain = 10 * GUARDED_REFERENCE_ACTION
+    return Controller(
+        f"guarded PD+FF+I k={gain:g}",
+        ConstantAction(GUARDED_REFERENCE_ACTION),
+        dict(DEFAULT_FORMULATION),
+        kind="reference",
+    )
+
+
 def label(kind: str, gain: float | None = None) -> str:
     """Row label: ``PD``, ``PD+FF``, ``PD+I k=5`` ... (the gain in 1/s)."""
     return kind if kind not in INTEGRAL_KINDS or gain is None else f"{kind} k={gain:g}"

@@ -44,7 +44,7 @@ class Controller:
     obs_var: np.ndarray | None = None
     clip_obs: float = 10.0
     label: str | None = None  # the group (e.g. an algorithm over training seeds); default: name
-    kind: str = "classical"  # or "learned"
+    kind: str = "classical"  # "learned", or "reference" (a classical row that is not a bar)
     scenarios: tuple[str, ...] | None = None  # evaluated on these only (a per-scenario tuning); None: all
     source: str = ""  # model path
 
@@ -256,8 +256,9 @@ def add_bar_ratios(rows: list[dict], gains: dict[str, Any]) -> None:
 
 def default_controllers(scenarios: tuple[str, ...] = SCENARIO_IDS) -> list[Controller]:
     """The classical ladder: PD, PD+FF, PD+I and PD+FF+I with the one-tuning gains (every scenario),
-    and the integral loops with each scenario's own gains (that scenario only)."""
-    from .classical import INTEGRAL_KINDS, classical_controller, load_gains
+    the integral loops with each scenario's own gains (that scenario only), and last the guarded
+    loop at a constant gain as a reference row (not a bar: :func:`agents.classical.guarded_reference`)."""
+    from .classical import INTEGRAL_KINDS, classical_controller, guarded_reference, load_gains
 
     gains = load_gains()
     ladder = [classical_controller(kind, gains=gains) for kind in ("PD", "PD+FF", *INTEGRAL_KINDS)]
@@ -277,4 +278,4 @@ def default_controllers(scenarios: tuple[str, ...] = SCENARIO_IDS) -> list[Contr
             )
         else:
             merged.setdefault(ctrl.name, ctrl)
-    return list(merged.values())
+    return [*merged.values(), guarded_reference()]

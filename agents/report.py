@@ -184,9 +184,15 @@ def classical_bars(rows: list[dict], gains: dict[str, Any], randomized: bool = F
 
 def agent_groups(episodes: list[dict], rows: list[dict], bars: dict[str, Bars], randomized: bool) -> list[dict]:
     """Per learned label and scenario: the per-seed scores, their median / IQM with intervals, the
-    ratios to both classical bars with a verdict, and the safety check against PD."""
+    ratios to both classical bars with a verdict, the same against a reference row (``kind``
+    "reference", no bar: :func:`agents.classical.guarded_reference`), and the safety check against PD."""
     groups = []
     learned = [r for r in rows if r.get("kind") == "learned" and is_randomized(r["controller"]) == randomized]
+    references = {
+        r["scenario"]: (r["controller"], r["rmse_vs_pd"])
+        for r in rows
+        if r.get("kind") == "reference" and is_randomized(r["controller"]) == randomized
+    }
     for label in dict.fromkeys(r["label"] for r in learned):
         for scen in dict.fromkeys(r["scenario"] for r in learned if r["label"] == label):
             members = [r for r in learned if r["label"] == label and r["scenario"] == scen]
@@ -196,11 +202,12 @@ def agent_groups(episodes: list[dict], rows: list[dict], bars: dict[str, Bars], 
             group["extra_failures"] = [extra_failures(episodes, r["controller"], scen) for r in members]
             group["safe"] = all(s <= SAFE_RATIO for s in scores) and not any(group["extra_failures"])
             bar = bars.get(scen)
-            if bar is not None:
-                for key, name, value in (
-                    ("one", bar.one_tuning, bar.one_tuning_score),
-                    ("oracle", bar.oracle, bar.oracle_score),
-                ):
+            compared = (
+                [("one", bar.one_tuning, bar.one_tuning_score), ("oracle", bar.oracle, bar.oracle_score)] if bar else []
+            )
+            compared += [("reference", *references[scen])] if scen in references else []
+            if compared:
+                for key, name, value in compared:
                     group[f"bar_{key}"] = name
                     group[f"bar_{key}_score"] = value
                     group[f"vs_{key}"] = stats["median"] / value
@@ -267,8 +274,9 @@ def bars_table(rows: list[dict], bars: dict[str, Bars]) -> str:
 def groups_table(groups: list[dict]) -> str:
     out = [
         "| scenario | agent | seeds | per-seed RMSE / PD | median [95 % CI] | IQM [95 % CI] "
-        "| / best classical, one tuning | vs it | / best classical, per scenario | vs it | safe |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| / best classical, one tuning | vs it | / best classical, per scenario | vs it "
+        "| / reference (no bar) | vs it | safe |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for g in groups:
         per_seed = ", ".join(f"{s:.3f}" for s in g["scores"])
@@ -281,11 +289,14 @@ def groups_table(groups: list[dict]) -> str:
         oracle = fmt_interval(
             g.get("vs_oracle", math.nan), g.get("vs_oracle_lo", math.nan), g.get("vs_oracle_hi", math.nan)
         )
+        reference = fmt_interval(
+            g.get("vs_reference", math.nan), g.get("vs_reference_lo", math.nan), g.get("vs_reference_hi", math.nan)
+        )
         out.append(
             f"| {g['scenario']} | {g['label']} | {g['seeds']} | {per_seed} "
             f"| {fmt_interval(g['median'], g['median_lo'], g['median_hi'])} "
             f"| {fmt_interval(g['iqm'], g['iqm_lo'], g['iqm_hi'])} | {one} | {g.get('verdict_one', '-')} "
-            f"| {oracle} | {g.get('verdict_oracle', '-')} | {safe} |"
+            f"| {oracle} | {g.get('verdict_oracle', '-')} | {reference} | {g.get('verdict_reference', '-')} | {safe} |"
         )
     return "\n".join(out) + "\n"
 
@@ -329,7 +340,9 @@ def report_markdown(
                 f"## Agents over training seeds, {title}\n",
                 "Score: mean RMSE / PD's on the same episodes, per seed; median and IQM over seeds with 95 % "
                 "stratified-bootstrap intervals (rliable); a win needs the whole interval below the bar, "
-                f"else tie; safe: every seed <= {SAFE_RATIO} x PD and no failure PD does not have.\n",
+                f"else tie; safe: every seed <= {SAFE_RATIO} x PD and no failure PD does not have. The reference "
+                "is the guarded loop at a constant gain (the default formulation's zero-learning controller), "
+                "not a bar.\n",
                 groups_table(pass_groups),
             ]
         parts += [f"## All controllers, {title}\n", controller_table(pass_rows, episodes)]

@@ -14,19 +14,9 @@ import time
 
 import numpy as np
 
-from agents.classical import classical_controller
+from agents.classical import ConstantAction, classical_controller
 from agents.evaluation import EVAL_SEED0, SCENARIO_IDS, Controller, run_episode
 from cprd_gym.task.formulation import DEFAULT_FORMULATION
-
-
-class ConstantGain:
-    """A policy that always outputs the same action (the integral mode's gain / 10 /s)."""
-
-    def __init__(self, action: float) -> None:
-        self.action = action
-
-    def predict(self, obs, deterministic: bool = True):
-        return np.full(3, self.action, dtype=np.float32), None
 
 
 def controllers(randomize: bool) -> tuple[Controller, dict[str, Controller]]:
@@ -34,7 +24,7 @@ def controllers(randomize: bool) -> tuple[Controller, dict[str, Controller]]:
     pd = classical_controller("PD")
     bar = classical_controller("PD+FF+I")
     guarded = dict(DEFAULT_FORMULATION, integral_period=0.01, integral_guard=True, **extra)
-    others = {f"guarded PD+FF+I k={10 * a:g}": Controller("guarded", ConstantGain(a), guarded) for a in (0.5, 0.7)}
+    others = {f"guarded PD+FF+I k={10 * a:g}": Controller("guarded", ConstantAction(a), guarded) for a in (0.5, 0.7)}
     others[bar.name] = Controller(bar.name, bar.policy, {**bar.env_kwargs, **extra})
     return Controller("PD", pd.policy, {**pd.env_kwargs, **extra}), others
 

@@ -144,7 +144,23 @@ def test_agent_groups_score_each_seed_and_check_safety():
     assert group["median"] == pytest.approx(0.7)
     assert not group["safe"] and group["extra_failures"] == [0, 0, 2]
     assert math.isclose(group["vs_one"], 0.7) and group["verdict_one"] == "tie"
-    assert np.isfinite(group["iqm"])
+    assert np.isfinite(group["iqm"]) and "vs_reference" not in group
+    rows.append({"scenario": "s", "controller": "guarded", "label": "guarded", "rmse_vs_pd": 1.4, "kind": "reference"})
+    (group,) = report.agent_groups(episodes, rows, bars, randomized=False)
+    assert group["bar_reference"] == "guarded" and math.isclose(group["vs_reference"], 0.5)
+    assert group["verdict_reference"] == "win" and "| guarded" not in report.groups_table([group])
+    assert "| 0.500 [" in report.groups_table([group])
+
+
+def test_the_ladder_ends_with_the_guarded_reference_row_which_is_no_bar():
+    from agents.classical import GUARDED_REFERENCE_ACTION
+    from cprd_gym.task.formulation import DEFAULT_FORMULATION
+
+    *ladder, reference = default_controllers()
+    assert reference.kind == "reference" and reference.name == "guarded PD+FF+I k=7"
+    assert reference.env_kwargs == DEFAULT_FORMULATION and all(c.kind == "classical" for c in ladder)
+    action, _ = reference.policy.predict(np.zeros(30, np.float32))
+    np.testing.assert_array_equal(action, np.float32([GUARDED_REFERENCE_ACTION] * 3))
 
 
 def test_models_under_one_label_are_numbered_seeds_and_name_clashes_are_refused(tmp_path, monkeypatch):
