@@ -10,8 +10,9 @@ The package is layered; each layer imports only the layers above it in this list
 * ``cprd_gym.envs``: the single, vector, SB3 and mixture envs, rendering, Gymnasium registration;
 * ``cprd_gym.experiments``: the paper's Examples, the analysis, the speed benchmarks.
 
-``cprd_gym.kinematics`` and ``cprd_gym.paper`` stay importable under those names (the public API of
-the README): they are the modules ``cprd_gym.physics.kinematics`` and ``cprd_gym.experiments.paper``.
+``cprd_gym.kinematics``, ``cprd_gym.paper`` and ``cprd_gym.bench`` stay importable under those names
+(the README's public API and commands): they are the modules ``cprd_gym.physics.kinematics``,
+``cprd_gym.experiments.paper`` and ``cprd_gym.experiments.bench``.
 """
 
 from cprd_gym import kinematics

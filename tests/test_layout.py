@@ -308,7 +308,7 @@ def _layer(module: str) -> int | None:
 
 def test_every_module_belongs_to_a_layer():
     stray = [_module_name(p) for p in PACKAGE.rglob("*.py") if _layer(_module_name(p)) is None]
-    assert sorted(stray) == ["cprd_gym", "cprd_gym.kinematics", "cprd_gym.paper"]
+    assert sorted(stray) == ["cprd_gym", "cprd_gym.bench", "cprd_gym.kinematics", "cprd_gym.paper"]
 
 
 def test_no_module_imports_a_later_layer_or_the_package_root():
