@@ -138,7 +138,7 @@ def resolve_config(args: argparse.Namespace, env_id: str) -> tuple[dict[str, Any
     warnings = validate_config(args.algo, config)
     import gymnasium as gym
 
-    from cprd_gym.envs.mixture import MIXTURES
+    from cprd_gym.task.formulation import MIXTURES
 
     members = MIXTURES.get(env_id, (env_id,))
     if config.get("best_by") == "members" and env_id not in MIXTURES:
@@ -334,8 +334,8 @@ def build_envs(env_id: str, algo: str, seed: int, config: dict[str, Any]):
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from agents.persist import task_record
-    from cprd_gym.envs.mixture import MIXTURES
     from cprd_gym.envs.vector import make_sb3_vec_env
+    from cprd_gym.task.formulation import MIXTURES
 
     # a task or mixture id is registered with its formulation: resolve it here, so that config.yaml and the
     # task every saved model carries state what the model was trained with

@@ -20,12 +20,15 @@ import argparse
 import math
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
 
 from .pd import CartesianIntegralPolicy, PDFeedforwardPolicy, PDPolicy
+
+if TYPE_CHECKING:
+    from .evaluation import Controller
 
 KINDS = ("PD", "PD+FF", "PD+I", "PD+FF+I")
 INTEGRAL_KINDS = ("PD+I", "PD+FF+I")
@@ -64,19 +67,16 @@ class ConstantAction:
 GUARDED_REFERENCE_ACTION = 0.7
 
 
-def guarded_reference():
+def guarded_reference() -> Controller:
     """The ``guarded PD+FF+I k=7`` reference row (``kind="reference"``)."""
+    from cprd_gym.task.config import TaskConfig
     from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
     from .evaluation import Controller
 
-    gain = 10 * GUARDED_REFERENCE_ACTION
-    return Controller(
-        f"guarded PD+FF+I k={gain:g}",
-        ConstantAction(GUARDED_REFERENCE_ACTION),
-        dict(DEFAULT_FORMULATION),
-        kind="reference",
-    )
+    gain = TaskConfig.from_kwargs(DEFAULT_FORMULATION).integral_gain * GUARDED_REFERENCE_ACTION
+    policy = ConstantAction(GUARDED_REFERENCE_ACTION)
+    return Controller(f"guarded PD+FF+I k={gain:g}", policy, dict(DEFAULT_FORMULATION), kind="reference")
 
 
 def label(kind: str, gain: float | None = None) -> str:

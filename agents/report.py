@@ -202,18 +202,20 @@ def agent_groups(episodes: list[dict], rows: list[dict], bars: dict[str, Bars], 
             group["extra_failures"] = [extra_failures(episodes, r["controller"], scen) for r in members]
             group["safe"] = all(s <= SAFE_RATIO for s in scores) and not any(group["extra_failures"])
             bar = bars.get(scen)
-            compared = (
-                [("one", bar.one_tuning, bar.one_tuning_score), ("oracle", bar.oracle, bar.oracle_score)] if bar else []
-            )
-            compared += [("reference", *references[scen])] if scen in references else []
-            if compared:
-                for key, name, value in compared:
-                    group[f"bar_{key}"] = name
-                    group[f"bar_{key}_score"] = value
-                    group[f"vs_{key}"] = stats["median"] / value
-                    group[f"vs_{key}_lo"] = stats["median_lo"] / value
-                    group[f"vs_{key}_hi"] = stats["median_hi"] / value
-                    group[f"verdict_{key}"] = verdict(stats["median_lo"], stats["median_hi"], value)
+            compared = []
+            if bar is not None:
+                compared += [("bar_one", bar.one_tuning, bar.one_tuning_score)]
+                compared += [("bar_oracle", bar.oracle, bar.oracle_score)]
+            if scen in references:
+                compared += [("reference", *references[scen])]
+            for field, name, value in compared:
+                key = field.removeprefix("bar_")
+                group[field] = name
+                group[f"{field}_score"] = value
+                group[f"vs_{key}"] = stats["median"] / value
+                group[f"vs_{key}_lo"] = stats["median_lo"] / value
+                group[f"vs_{key}_hi"] = stats["median_hi"] / value
+                group[f"verdict_{key}"] = verdict(stats["median_lo"], stats["median_hi"], value)
             groups.append(group)
     return groups
 

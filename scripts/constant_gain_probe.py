@@ -14,10 +14,10 @@ import gymnasium as gym
 import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
+from agents.evaluation import VALIDATION_SEED0
 from cprd_gym.physics.kernel import AUX, STATE
 from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
-VALIDATION_SEED0 = 1_000_000
 ACTIONS = (0.0, 0.2, 0.3, 0.5, 0.7, 1.0)
 
 

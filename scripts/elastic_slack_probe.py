@@ -1,7 +1,8 @@
 """Why CPRD-Elastic-v0's mean RMSE is what it is: wind-driven slack where the reference cannot be held taut.
 
-``python scripts/elastic_slack_probe.py [--episodes 200]`` runs PD (zero action, the env's defaults,
-agent period 0.05 s) on the validation seeds 1 000 000 + i and prints, over the episodes: the mean and
+``python scripts/elastic_slack_probe.py [--episodes 200]`` runs PD (the env's default PD rig, no
+residual, whole episodes in one kernel call logged every 5 ms) on the validation seeds 1 000 000 + i
+and prints, over the episodes: the mean and
 median RMSE, how many episodes go slack, the share of the summed RMSE in the episodes above 20 mm, and
 how the fraction of the episode in which the *reference* pose is tension-infeasible (the quasi-static
 rigid-rope segment tensions that hold it under the episode's actual wind and the reference's
@@ -20,12 +21,12 @@ import gymnasium as gym
 import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
+from agents.evaluation import VALIDATION_SEED0
 from cprd_gym.physics import kernel as K
 from cprd_gym.physics.kinematics import jacobian
 from cprd_gym.physics.params import ROPE_INCIDENCE
 from cprd_gym.physics.simulator import log_to_dict
 
-VALIDATION_SEED0 = 1_000_000
 LOG_EVERY = 50  # substeps (5 ms)
 TAIL_MM = 20.0
 

@@ -4,7 +4,7 @@
 the default formulation without its guard (the 10 ms integral loop on PD + u^o, action = gain / 10 /s)
 with the gain ``k_move`` while the reference moves faster than 2 cm/s and ``k_hold`` otherwise (the
 calibration bias changes while the carrier moves), and prints RMSE / PD's for each pair, constant gains
-included. README: "What was tried on 2026-12-17".
+included, over PD + u^o's (gain 0). README: "What was tried on 2026-12-17".
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ import gymnasium as gym
 import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
+from agents.evaluation import VALIDATION_SEED0
 from cprd_gym.physics import kernel as K
 from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
-VALIDATION_SEED0 = 1_000_000
 MOVING = 0.02  # [m/s]
 PAIRS = ((7, 7), (5, 5), (10, 10), (10, 5), (10, 3), (10, 7), (7, 3), (7, 5), (5, 7), (3, 7), (7, 10))
 UNGUARDED = dict(DEFAULT_FORMULATION, observe="full", integral_guard=False)
@@ -46,10 +46,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=int, default=10, choices=range(1, 101), metavar="N (1-100)")
     args = parser.parse_args(argv)
     seeds = [VALIDATION_SEED0 + i for i in range(args.episodes)]
-    pd = mean_squared_error(0, 0, seeds)
+    base = mean_squared_error(0, 0, seeds)  # gain 0: PD + u^o
     for k_move, k_hold in PAIRS:
-        ratio = np.sqrt(mean_squared_error(k_move, k_hold, seeds) / pd)
-        print(f"k = {k_move} /s while moving, {k_hold} /s otherwise: RMSE / PD {ratio:.3f}", flush=True)
+        ratio = np.sqrt(mean_squared_error(k_move, k_hold, seeds) / base)
+        print(f"k = {k_move} /s while moving, {k_hold} /s otherwise: RMSE / PD+FF {ratio:.3f}", flush=True)
 
 
 if __name__ == "__main__":

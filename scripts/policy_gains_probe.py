@@ -15,9 +15,7 @@ import gymnasium as gym
 import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
-from agents.evaluation import load_model
-
-VALIDATION_SEED0 = 1_000_000
+from agents.evaluation import VALIDATION_SEED0, load_model
 
 
 def actions_of(ctrl, scenario: str, seeds: list[int]) -> tuple[np.ndarray, np.ndarray]:
@@ -50,6 +48,9 @@ def main(argv: list[str] | None = None) -> None:
             ("CPRD-Paper2-v0", [0]),
         ):
             actions, held = actions_of(ctrl, scenario, seeds)
+            if held.all():
+                print(f"{path} on {scenario}: the guard held the loop at every step", flush=True)
+                continue
             acting = 10 * actions[~held].astype(np.float64)  # action x 10 /s; below 0: gain 0
             mean, spread = np.round(acting.mean(axis=0), 1).tolist(), np.round(acting.std(axis=0), 1).tolist()
             print(

@@ -147,7 +147,7 @@ def test_agent_groups_score_each_seed_and_check_safety():
     assert np.isfinite(group["iqm"]) and "vs_reference" not in group
     rows.append({"scenario": "s", "controller": "guarded", "label": "guarded", "rmse_vs_pd": 1.4, "kind": "reference"})
     (group,) = report.agent_groups(episodes, rows, bars, randomized=False)
-    assert group["bar_reference"] == "guarded" and math.isclose(group["vs_reference"], 0.5)
+    assert group["reference"] == "guarded" and math.isclose(group["vs_reference"], 0.5)
     assert group["verdict_reference"] == "win" and "| guarded" not in report.groups_table([group])
     assert "| 0.500 [" in report.groups_table([group])
 

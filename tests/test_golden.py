@@ -1,4 +1,5 @@
-"""Behaviour is unchanged: seeded episodes through every env path are bit-identical to the golden file.
+"""Behaviour is unchanged: seeded episodes through every env path are bit-identical to the golden file on
+the CPU kind that recorded it, and within ``OTHER_MACHINE_RTOL`` on any other (a warning says so).
 
 The golden file is written by ``tests/golden/make_golden.py`` (read its docstring before regenerating it).
 """
@@ -6,6 +7,7 @@ The golden file is written by ``tests/golden/make_golden.py`` (read its docstrin
 from __future__ import annotations
 
 import importlib.util
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -24,9 +26,10 @@ def golden_and_now():
 
 
 # On another CPU kind than the golden file's, the kernel's fastmath flags may change last bits (see
-# make_golden.machine); there every array must agree to this relative tolerance instead, and the
-# SHA-256 of a full-resolution log, which no tolerance can compare, is left to its thinned log.
-OTHER_MACHINE_RTOL = 1e-9
+# make_golden.machine: up to 2.4e-9 of an array's largest value, measured for a target without FMA);
+# there every array must agree to this tolerance instead, and the SHA-256 of a full-resolution log,
+# which no tolerance can compare, is left to its thinned log. A behaviour change moves far more.
+OTHER_MACHINE_RTOL = 1e-8
 HASH_SUFFIX = "full_log_sha256"
 
 
@@ -51,6 +54,11 @@ def test_every_recorded_array_is_bit_identical_to_the_golden_file(golden_and_now
     )
     differing = [k for k, d in zip(keys, golden["digests"], strict=True) if make_golden.digest(now[k]) != d]
     if str(golden["machine"]) != make_golden.machine():
+        warnings.warn(
+            f"golden file recorded on {golden['machine']}, this is {make_golden.machine()}: "
+            f"arrays compared to {OTHER_MACHINE_RTOL:g} of their largest value, not bit for bit",
+            stacklevel=1,
+        )
         differing = [
             k for k in differing if not k.endswith(HASH_SUFFIX) and beyond_tolerance(golden[f"full:{k}"], now[k])
         ]
@@ -67,7 +75,7 @@ def test_every_recorded_array_is_bit_identical_to_the_golden_file(golden_and_now
 def test_the_tolerance_of_another_machine_catches_more_than_last_bits():
     a = np.array([1.0, -2.0, np.nan, 300.0])
     assert not beyond_tolerance(a, a * (1 + 1e-13))
-    assert beyond_tolerance(a, a + np.array([0.0, 1e-6, 0.0, 0.0]))
+    assert beyond_tolerance(a, a + np.array([0.0, 1e-5, 0.0, 0.0]))
     assert beyond_tolerance(a, np.array([1.0, -2.0, 0.0, 300.0]))
     assert beyond_tolerance(a, a[:3])
 

@@ -272,15 +272,21 @@ LAYERS = ("atomic", "physics", "task", "envs", "experiments")
 REPO = PACKAGE.parent
 
 
-def _module_name(path: Path) -> str:
-    parts = path.relative_to(REPO).with_suffix("").parts
+def _module_name(path: Path, repo: Path = REPO) -> str:
+    parts = path.relative_to(repo).with_suffix("").parts
     return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
 
 
-def package_imports(path: Path) -> list[str]:
+def _is_module(name: str, repo: Path) -> bool:
+    path = repo / name.replace(".", "/")
+    return path.with_suffix(".py").exists() or (path / "__init__.py").exists()
+
+
+def package_imports(path: Path, repo: Path = REPO) -> list[str]:
     """Every ``cprd_gym`` module ``path`` imports, at the top or inside a function, relative forms
-    resolved: ``from cprd_gym.physics import kernel`` gives ``cprd_gym.physics.kernel``."""
-    here = _module_name(path)
+    resolved (``from cprd_gym.physics import kernel`` gives ``cprd_gym.physics.kernel``), and the
+    string forms ``importlib.import_module("cprd_gym...")`` and ``__import__("cprd_gym...")``."""
+    here = _module_name(path, repo)
     package = here if path.name == "__init__.py" else here.rpartition(".")[0]
     found = []
     for node in ast.walk(ast.parse(path.read_text())):
@@ -289,14 +295,14 @@ def package_imports(path: Path) -> list[str]:
         elif isinstance(node, ast.ImportFrom):
             base = node.module or ""
             if node.level:
-                base = ".".join(
-                    package.split(".")[: len(package.split(".")) - node.level + 1] + ([base] if base else [])
-                )
-            if base.split(".")[0] != "cprd_gym":
-                continue
-            for alias in node.names:
-                sub = f"{base}.{alias.name}"
-                found.append(sub if (REPO / sub.replace(".", "/")).with_suffix(".py").exists() else base)
+                parent = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join(parent + ([base] if base else []))
+            if base.split(".")[0] == "cprd_gym":
+                found += [f"{base}.{a.name}" if _is_module(f"{base}.{a.name}", repo) else base for a in node.names]
+        elif isinstance(node, ast.Call) and _name(node.func) in ("import_module", "__import__") and node.args:
+            first = node.args[0]
+            if isinstance(first, ast.Constant) and str(first.value).split(".")[0] == "cprd_gym":
+                found.append(first.value)
     return found
 
 
@@ -306,22 +312,27 @@ def _layer(module: str) -> int | None:
     return LAYERS.index(parts[1]) if len(parts) > 1 and parts[1] in LAYERS else None
 
 
+def layer_violations(package: Path, repo: Path = REPO) -> list[str]:
+    """Imports of a later layer, or of the package root (which imports every layer), by a layered module."""
+    upward = []
+    for path in sorted(package.rglob("*.py")):
+        own = _layer(_module_name(path, repo))
+        if own is None:
+            continue
+        for target in package_imports(path, repo):
+            layer = _layer(target)
+            if layer is None or layer > own:
+                upward.append(f"{_module_name(path, repo)} imports {target}")
+    return upward
+
+
 def test_every_module_belongs_to_a_layer():
     stray = [_module_name(p) for p in PACKAGE.rglob("*.py") if _layer(_module_name(p)) is None]
     assert sorted(stray) == ["cprd_gym", "cprd_gym.bench", "cprd_gym.kinematics", "cprd_gym.paper"]
 
 
 def test_no_module_imports_a_later_layer_or_the_package_root():
-    upward = []
-    for path in sorted(PACKAGE.rglob("*.py")):
-        own = _layer(_module_name(path))
-        if own is None:
-            continue
-        for target in package_imports(path):
-            layer = _layer(target)
-            if layer is None or layer > own:
-                upward.append(f"{_module_name(path)} imports {target}")
-    assert upward == []
+    assert layer_violations(PACKAGE) == []
 
 
 def import_cycles(graph: dict[str, set[str]]) -> list[str]:
@@ -351,16 +362,22 @@ def test_no_import_cycles_in_the_package():
 
 
 def test_the_layer_scans_catch_what_they_should(tmp_path):
-    module = tmp_path / "cprd_gym" / "task" / "fake.py"
-    module.parent.mkdir(parents=True)
-    module.write_text("from cprd_gym.envs import single\nfrom . import guard\ndef f():\n    import cprd_gym\n")
-    global REPO
-    repo, REPO = REPO, tmp_path
-    try:
-        found = package_imports(module)
-    finally:
-        REPO = repo
-    assert found == ["cprd_gym.envs", "cprd_gym.task", "cprd_gym"]  # no such files under tmp_path: the packages
+    package = tmp_path / "cprd_gym"
+    for sub in ("physics", "task", "envs"):
+        (package / sub).mkdir(parents=True)
+        (package / sub / "__init__.py").write_text("")
+    (package / "envs" / "single.py").write_text("")
+    (package / "physics" / "kernel.py").write_text("from cprd_gym.physics import kernel as _self\n")
+    (package / "task" / "fake.py").write_text(
+        "from cprd_gym.envs import single\nfrom . import guard\nfrom cprd_gym import envs\n"
+        "def f():\n    import cprd_gym\n    importlib.import_module('cprd_gym.envs.single')\n"
+    )
+    found = package_imports(package / "task" / "fake.py", tmp_path)
+    assert found == ["cprd_gym.envs.single", "cprd_gym.task", "cprd_gym.envs", "cprd_gym", "cprd_gym.envs.single"]
+    assert layer_violations(package, tmp_path) == [
+        f"cprd_gym.task.fake imports {target}"
+        for target in ("cprd_gym.envs.single", "cprd_gym.envs", "cprd_gym", "cprd_gym.envs.single")
+    ]
     assert "cprd_gym.physics.kernel" in package_imports(PACKAGE / "task" / "batch.py")
     assert [_layer(m) for m in ("cprd_gym.atomic", "cprd_gym.envs.single", "cprd_gym")] == [0, 3, None]
     assert import_cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == ["a -> b -> c -> a"]
@@ -381,7 +398,8 @@ def _private_imports(source: str, ours: tuple[str, ...]) -> list[str]:
             aliases |= {a.asname or a.name for a in node.names if a.name.split(".")[0] in ours}
     for node in ast.walk(tree):
         if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__"):
-            if isinstance(node.value, ast.Name) and node.value.id in aliases:
+            owner = ast.unparse(node.value)
+            if owner in aliases or owner.split(".")[0] in ours:
                 found.append(f"line {node.lineno}: {ast.unparse(node)}")
     return found
 
@@ -402,7 +420,10 @@ def test_no_private_names_are_used_across_modules():
 
 
 def test_the_private_name_scan_catches_every_form():
-    bad = "from cprd_gym.physics.kernel import _observe\nfrom . import kernel as K\nK._task_step()\nfrom .x import _y\n"
+    bad = (
+        "from cprd_gym.physics.kernel import _observe\nfrom . import kernel as K\nK._task_step()\nfrom .x import _y\n"
+        "import cprd_gym.physics.kernel\ncprd_gym.physics.kernel._z\n"
+    )
     good = "from cprd_gym.physics import kernel as K\nK.advance()\nself._x\nnp._core\nK.__name__\n"
-    assert len(_private_imports(bad, ("cprd_gym",))) == 3
+    assert len(_private_imports(bad, ("cprd_gym",))) == 4
     assert _private_imports(good, ("cprd_gym",)) == []

@@ -9,9 +9,10 @@ import torch
 
 import train
 from agents import ALGOS
-from cprd_gym.envs.mixture import MIXTURES, CPRDMixtureEnv, MixtureSB3VecEnv, split
+from cprd_gym.envs.mixture import CPRDMixtureEnv, MixtureSB3VecEnv, split
 from cprd_gym.envs.vector import make_sb3_vec_env
 from cprd_gym.task.batch import CONTEXT_TAU, TaskBatch
+from cprd_gym.task.formulation import MIXTURES
 
 FORMULATION = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05, "feedforward": True}
 

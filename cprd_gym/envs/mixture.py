@@ -22,7 +22,7 @@ import gymnasium as gym
 import numpy as np
 
 from cprd_gym.envs.sb3 import CPRDSB3VecEnv, OneProcessVecEnv
-from cprd_gym.task.formulation import MIXTURES, members_of  # noqa: F401 - re-exported
+from cprd_gym.task.formulation import MIXTURES, members_of
 
 
 def split(n_envs: int, n_members: int) -> list[int]:

@@ -8,6 +8,9 @@ import gymnasium as gym
 from cprd_gym.task.formulation import DEFAULT_FORMULATION, MIXTURES, TASK_IDS
 from cprd_gym.task.scenarios import ENV_IDS, SCENARIOS
 
+CPRD_ENTRY_POINT = "cprd_gym.envs.single:CPRDEnv"
+VECTOR_ENTRY_POINT = "cprd_gym.envs.vector:CPRDVectorEnv"
+
 
 def register() -> None:
     """Register every CPR-D id not yet in Gymnasium's registry (idempotent)."""
@@ -17,8 +20,8 @@ def register() -> None:
         steps = round(SCENARIOS[key].duration / 0.01)
         gym.register(
             id=env_id,
-            entry_point="cprd_gym.envs.single:CPRDEnv",
-            vector_entry_point="cprd_gym.envs.vector:CPRDVectorEnv",
+            entry_point=CPRD_ENTRY_POINT,
+            vector_entry_point=VECTOR_ENTRY_POINT,
             max_episode_steps=steps,
             kwargs={"scenario": key},
         )
@@ -38,8 +41,8 @@ def register() -> None:
             key = ENV_IDS[scenario_id]
             gym.register(
                 id=env_id,
-                entry_point="cprd_gym.envs.single:CPRDEnv",
-                vector_entry_point="cprd_gym.envs.vector:CPRDVectorEnv",
+                entry_point=CPRD_ENTRY_POINT,
+                vector_entry_point=VECTOR_ENTRY_POINT,
                 max_episode_steps=round(SCENARIOS[key].duration / period),
                 kwargs={"scenario": key, **DEFAULT_FORMULATION},
             )

@@ -10,10 +10,9 @@ from gymnasium import spaces
 from gymnasium.utils import seeding
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from cprd_gym.envs.registration import CPRD_ENTRY_POINT
 from cprd_gym.physics.kernel import OBS_CLIP
 from cprd_gym.task.batch import task_from_env_kwargs, termination_reason
-
-CPRD_ENTRY_POINT = "cprd_gym.envs.single:CPRDEnv"
 
 
 class OneProcessVecEnv(VecEnv):

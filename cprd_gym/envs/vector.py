@@ -98,8 +98,9 @@ class CPRDVectorEnv(VectorEnv):
 def make_sb3_vec_env(env_id: str = "CPRD-v0", n_envs: int = 8, seed: int | None = None, **kwargs: Any):
     """An SB3 ``VecEnv`` over the native batched env (one process, one kernel call per step); for a
     training mixture id (``cprd_gym.envs.mixture.MIXTURES``) one such env per member scenario."""
-    from cprd_gym.envs.mixture import MIXTURES, MixtureSB3VecEnv
+    from cprd_gym.envs.mixture import MixtureSB3VecEnv
     from cprd_gym.envs.sb3 import CPRDSB3VecEnv
+    from cprd_gym.task.formulation import MIXTURES
 
     if env_id.split(":")[-1] in MIXTURES:
         return MixtureSB3VecEnv(env_id, n_envs, seed, **kwargs)

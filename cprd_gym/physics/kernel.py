@@ -889,7 +889,7 @@ E_VREF, E_PREVIEW1, E_PREVIEW2, E_WIND = 0.5, 0.05, 0.15, 100.0
 OBS_CLIP = 10.0
 PREVIEW_NEAR, PREVIEW_FAR = 0.1, 0.3  # reference preview horizons in the observation [s]
 # Observation layout (name, size, meaning, unit, scale): the only declaration. observe_batch fills it,
-# core.OBS_FIELDS is this, and a test checks the env docstring's table against it.
+# cprd_gym.task.batch re-exports it, and a test checks the env docstring's table against it.
 OBS_FIELDS = (
     ("pos_error", 3, "measured carrier position minus reference", "m", E_POS),
     ("vel_error", 3, "measured carrier velocity minus reference", "m/s", E_VEL),
@@ -1034,7 +1034,7 @@ C_INTEGRAL_GAIN, C_INTEGRAL_LOG_RANGE, C_INTEGRAL_SLICES, C_INTEGRAL_DEAD_ZONE, 
 )
 # reward weights inside cfg's "weights" block (RewardWeights' field order)
 C_W_TRACKING, C_W_ERROR_SCALE, C_W_EFFORT, C_W_RATE, C_W_SATURATION, C_W_FAILURE = (C_WEIGHTS + j for j in range(6))
-# Reward terms (core.TERM_NAMES is this)
+# Reward terms (re-exported by cprd_gym.task.batch)
 TERM_NAMES = ("tracking", "improvement", "effort", "rate", "saturation", "failure")
 T_TRACKING, T_IMPROVEMENT, T_EFFORT, T_RATE, T_SATURATION, T_FAILURE = range(len(TERM_NAMES))
 

@@ -37,7 +37,7 @@ from cprd_gym.physics.kinematics import jacobian, motor_angles
 from cprd_gym.physics.simulator import Safety, build_system
 
 # The formulation's choices, the observation sets and the reward weights are declared with the
-# task's configuration (task/config.py); re-exported here (__all__), where callers have always found them.
+# task's configuration (task/config.py); re-exported here (__all__) beside the task step that uses them.
 from cprd_gym.task.config import (
     ACTION_MODES,
     CONTEXT_FIELDS,

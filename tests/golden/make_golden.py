@@ -197,13 +197,18 @@ def digest(array: np.ndarray) -> np.uint64:
 
 
 def machine() -> str:
-    """The CPU kind numba compiles for: its name and vector features. The kernel's fastmath flags
-    (``contract``, ``reassoc``: see ``cprd_gym.physics.kernel``) let LLVM fuse and reorder sums for
-    the target, so the last bits of some figures depend on it (measured: the elastic-rope statistics
-    differ between the machines of 2026-12-16 and the znver3 AVX2 machine of 2026-12-17; positions,
-    rewards and every rigid-rope array agree bit for bit)."""
+    """The CPU kind numba compiles for: its name and vector features (``NUMBA_CPU_NAME`` /
+    ``NUMBA_CPU_FEATURES`` when set, else the host's). The kernel's fastmath flags (``contract``,
+    ``reassoc``: see ``cprd_gym.physics.kernel``) let LLVM fuse and reorder for the target, so the last
+    bits of some figures depend on it. Measured on 2026-12-17: the file of 2026-12-16 and this znver3
+    AVX2 machine differed in 86 of 5187 arrays (CPRD-v0's setpoint mode and the elastic-rope
+    statistics; positions agreed) by at most 5e-16 of an array's largest value where both were stored
+    whole; compiled for ``NUMBA_CPU_NAME=generic`` (no FMA), 1383 arrays differed, by at most 2.4e-9."""
     import llvmlite.binding as llvm
+    import numba
 
+    if numba.config.CPU_NAME:
+        return f"{numba.config.CPU_NAME}:{numba.config.CPU_FEATURES or ''}"
     features = llvm.get_host_cpu_features()
     vector = sorted(k for k, on in features.items() if on and k.startswith(("avx", "fma", "sse4")))
     return f"{llvm.get_host_cpu_name()}:{'+'.join(vector)}"
