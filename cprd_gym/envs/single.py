@@ -142,9 +142,11 @@ class CPRDEnv(gym.Env):
       Additions that leave every existing id's default episodes bit-identical (``tests/test_golden.py``):
       ``integral_map``, ``integral_period`` (the integral loop samples the camera faster than the agent
       decides), ``integral_dead_zone``, ``integral_base_gain``, ``integral_guard``
-      (``info["integral_guard_holding"]``), the ``errors_sat`` / ``errors_context`` observation sets, the
-      training mixture ``CPRD-Mix-v0`` and the ``-Gain`` task ids (``cprd_gym.task.formulation``); the failure
-      penalty is charged once.
+      (``info["integral_guard_holding"]``), the ``errors_sat`` / ``errors_context`` /
+      ``errors_context_nosat`` observation sets, the training mixture ``CPRD-Mix-v0`` and the ``-Gain``
+      task ids (``cprd_gym.task.formulation``); the failure penalty is charged once. 2026-12-17: the
+      modules moved into layers (this class from ``cprd_gym.env`` to ``cprd_gym.envs.single``; README,
+      "Development"); the ids, their arguments and their episodes are unchanged.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
