@@ -2,11 +2,9 @@
 
 ``python -m agents.benchmark [--model [LABEL=]PATH_OR_GLOB ...] [--episodes N] [--out DIR]`` evaluates
 the classical ladder (PD, PD+FF, PD+I, PD+FF+I with the integral gains of
-``configs/classical_gains.yaml``: one tuning for all scenarios, and one per scenario) and every
-given model on each benchmark scenario with fixed evaluation seeds (3_000_000 + i, disjoint from
-training seeds, the gain sweep's, the tuning seeds and the seeds candidate formulations were
-compared on). Every controller sees the same episodes: the seed fixes the reference, the plant, the
-calibration error, the wind realisation and the sensor noise before any action is taken. Several
+``configs/classical_gains.yaml``: one tuning for all scenarios, and one per scenario), the guarded
+loop at a constant gain as a reference row (no bar), and every given model on each benchmark
+scenario with the fixed evaluation seeds of :mod:`agents.evaluation`. Several
 models under one label (``--model "SAC=runs/*__sac__*/best/best_model.zip"``) are the training
 seeds of that label: each is scored on its own, and the report gives the median and IQM over them
 (:mod:`agents.report`). Every controller is evaluated twice: as the scenario defines it, and with

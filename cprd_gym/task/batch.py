@@ -312,7 +312,7 @@ class TaskBatch:
                 self.slice_noise[i] = rng.standard_normal(self.slice_noise[i].shape)
                 self.slice_noise[i] *= self.scenario.position_noise * factor
 
-    def _task_step(self, actions: np.ndarray) -> bool:
+    def _step_systems(self, actions: np.ndarray) -> bool:
         """One compiled call for every system; False (nothing changed) when an action is not finite."""
         if self.guard is not None and np.all(np.isfinite(actions)):
             actions = self.guard.gate(actions)
@@ -357,7 +357,7 @@ class TaskBatch:
         Observations are in :attr:`obs`, reward terms in ``self.terms`` (columns ``TERM_NAMES``).
         """
         a = np.array(actions, dtype=np.float64).reshape(self.num, 3)
-        if not self._task_step(a):
+        if not self._step_systems(a):
             raise ValueError(f"action must be finite (no NaN or inf), got {np.asarray(actions).tolist()!r}")
         terminated = self.states[: self.num, S_STATUS] != 0.0
         truncated = (self.steps >= self.max_steps) & ~terminated
@@ -366,7 +366,7 @@ class TaskBatch:
     def step_one(self, action) -> tuple[float, bool, bool]:
         """:meth:`step` for a batch of one, returning plain Python values (the single env's hot path)."""
         a = np.array(action, dtype=np.float64).reshape(1, 3)
-        if not self._task_step(a):
+        if not self._step_systems(a):
             raise ValueError(f"action must be finite (no NaN or inf), got {np.asarray(action).tolist()!r}")
         terminated = bool(self.mem[0, K.M_STATUS] != K.STATUS_OK)
         return float(self.reward[0]), terminated, (not terminated) and int(self.steps[0]) >= self.max_steps
