@@ -431,7 +431,7 @@ class TaskBatch:
             "theta_ref": ax[_AUX_THETA_REF],
             "u": ax[_AUX_U],
             "saturation_fraction": saturation,
-            "saturated": saturation.astype(bool),  # a fraction >= 0: nonzero is saturated (4x cheaper than > 0)
+            "saturated": saturation.astype(bool),  # a fraction >= 0: nonzero is saturated (cheaper than > 0)
             "tracking_error": math.sqrt(vals[K.A_MSE]),
             "max_error": vals[K.A_MAXE],
             "motor_error": math.sqrt(vals[K.A_MMSE]),

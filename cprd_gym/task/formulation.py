@@ -35,14 +35,6 @@ TASK_IDS: dict[str, str] = {
 }
 
 
-def benchmark_scenario(env_id: str) -> str:
-    """The benchmark scenario id behind any registered CPR-D id: itself for a scenario id, the scenario
-    of a task id (``CPRD-Gain-v0`` -> ``CPRD-v0``), a training mixture's first member."""
-    env_id = env_id.split(":")[-1]
-    env_id = TASK_IDS.get(env_id, env_id)
-    return MIXTURES.get(env_id, (env_id,))[0]
-
-
 MIXTURES: dict[str, tuple[str, ...]] = {
     "CPRD-Mix-v0": ("CPRD-v0", "CPRD-Saturating-v0", "CPRD-Elastic-v0"),
 }
@@ -54,3 +46,11 @@ def members_of(env_id: str) -> tuple[str, ...]:
     if env_id not in MIXTURES:
         raise ValueError(f"unknown mixture id {env_id!r}; valid: {sorted(MIXTURES)}")
     return MIXTURES[env_id]
+
+
+def benchmark_scenario(env_id: str) -> str:
+    """The benchmark scenario id behind any registered CPR-D id: itself for a scenario id, the scenario
+    of a task id (``CPRD-Gain-v0`` -> ``CPRD-v0``), a training mixture's first member."""
+    env_id = env_id.split(":")[-1]
+    env_id = TASK_IDS.get(env_id, env_id)
+    return MIXTURES.get(env_id, (env_id,))[0]

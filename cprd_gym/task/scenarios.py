@@ -341,11 +341,5 @@ SCENARIOS: dict[str, Scenario] = {
     ),
 }
 
-# The registered scenario ids and the SCENARIOS key each runs.
-ENV_IDS = {
-    "CPRD-v0": "default",
-    "CPRD-Paper1-v0": "paper1",
-    "CPRD-Paper2-v0": "paper2",
-    "CPRD-Saturating-v0": "saturating",
-    "CPRD-Elastic-v0": "elastic",
-}
+# The registered scenario ids (each scenario's name) and the SCENARIOS key each runs.
+ENV_IDS: dict[str, str] = {scenario.name: key for key, scenario in SCENARIOS.items()}
