@@ -67,16 +67,18 @@ class ConstantAction:
 GUARDED_REFERENCE_ACTION = 0.7
 
 
-def guarded_reference() -> Controller:
-    """The ``guarded PD+FF+I k=7`` reference row (``kind="reference"``)."""
+def guarded_reference(action: float = GUARDED_REFERENCE_ACTION) -> Controller:
+    """The guarded loop at the constant ``action`` (``guarded PD+FF+I k=7`` by default: the benchmark's
+    reference row, ``kind="reference"``)."""
     from cprd_gym.task.config import TaskConfig
     from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
     from .evaluation import Controller
 
-    gain = TaskConfig.from_kwargs(DEFAULT_FORMULATION).integral_gain * GUARDED_REFERENCE_ACTION
-    policy = ConstantAction(GUARDED_REFERENCE_ACTION)
-    return Controller(f"guarded PD+FF+I k={gain:g}", policy, dict(DEFAULT_FORMULATION), kind="reference")
+    gain = TaskConfig.from_kwargs(DEFAULT_FORMULATION).integral_gain * action
+    return Controller(
+        f"guarded PD+FF+I k={gain:g}", ConstantAction(action), dict(DEFAULT_FORMULATION), kind="reference"
+    )
 
 
 def label(kind: str, gain: float | None = None) -> str:

@@ -70,6 +70,7 @@ def policy_module(ctrl: Controller):
 def guard_metadata() -> dict[str, Any]:
     """The integral guard's rule and constants (:mod:`cprd_gym.task.guard`; :class:`agents.rig.Guard` runs it)."""
     from cprd_gym.task import guard
+
     return {
         "rule": "action 0 (gain 0) unless engaged (low-passed camera error has exceeded engage_limit since reset), "
         "sway (low-passed RMS of v_camera - J_d(p_camera)^-1 theta_dot, largest axis) <= sway_limit, and "

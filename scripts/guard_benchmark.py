@@ -14,17 +14,16 @@ import time
 
 import numpy as np
 
-from agents.classical import ConstantAction, classical_controller
+from agents.classical import classical_controller, guarded_reference
 from agents.evaluation import EVAL_SEED0, SCENARIO_IDS, Controller, run_episode
-from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
 
 def controllers(randomize: bool) -> tuple[Controller, dict[str, Controller]]:
     extra = {"randomize": True} if randomize else {}
     pd = classical_controller("PD")
     bar = classical_controller("PD+FF+I")
-    guarded = dict(DEFAULT_FORMULATION, integral_period=0.01, integral_guard=True, **extra)
-    others = {f"guarded PD+FF+I k={10 * a:g}": Controller("guarded", ConstantAction(a), guarded) for a in (0.5, 0.7)}
+    guarded = [guarded_reference(a) for a in (0.5, 0.7)]
+    others = {c.name: Controller("guarded", c.policy, {**c.env_kwargs, **extra}) for c in guarded}
     others[bar.name] = Controller(bar.name, bar.policy, {**bar.env_kwargs, **extra})
     return Controller("PD", pd.policy, {**pd.env_kwargs, **extra}), others
 

@@ -329,6 +329,7 @@ def test_rig_guard_gates_the_loop_as_the_env_does(scenario, integral_period, bas
     and releases the loop at the env's steps, so the residual stays the env's (Paper2: noise-free, with
     the loop at 10 ms under 50 ms decisions as in the default formulation, plus a base gain)."""
     from cprd_gym.task import guard as env_guard
+
     kwargs = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05, "feedforward": True,
               "integral_period": integral_period, "integral_guard": True, "integral_base_gain": base_gain}  # fmt: skip
     meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), scenario)
