@@ -23,8 +23,7 @@ import numpy as np
 import cprd_gym  # noqa: F401 - registers the env ids
 from agents.evaluation import VALIDATION_SEED0
 from cprd_gym.physics import kernel as K
-from cprd_gym.physics.kinematics import jacobian
-from cprd_gym.physics.params import ROPE_INCIDENCE
+from cprd_gym.physics.dynamics import load_force, load_torque, segment_tensions
 from cprd_gym.physics.simulator import log_to_dict
 
 LOG_EVERY = 50  # substeps (5 ms)
@@ -33,12 +32,9 @@ TAIL_MM = 20.0
 
 def required_tensions(p: np.ndarray, acc: np.ndarray, wind: np.ndarray, plant) -> np.ndarray:
     """Quasi-static rigid-rope segment tensions [N] that move the carrier along ``p`` with ``acc`` under ``wind``."""
-    gravity = np.array([0.0, 0.0, -plant.g])
-    out = np.empty((len(p), 4))
-    for i in range(len(p)):
-        winch = np.linalg.solve(jacobian(p[i], plant).T, plant.carrier_mass * (gravity - acc[i]) + wind[i])
-        out[i] = ROPE_INCIDENCE.T @ (winch / plant.R)
-    return out
+    return np.array(
+        [segment_tensions(load_torque(p[i], load_force(acc[i], wind[i], plant), plant), plant) for i in range(len(p))]
+    )
 
 
 def episode(env: gym.Env, seed: int) -> dict[str, float]:
