@@ -67,15 +67,18 @@ def policy_module(ctrl: Controller):
     return DeterministicPolicy().eval()
 
 
-def guard_metadata() -> dict[str, Any]:
-    """The integral guard's rule and constants (:mod:`cprd_gym.task.guard`; :class:`agents.rig.Guard` runs it)."""
+def guard_metadata(engage_limit: float | None = None) -> dict[str, Any]:
+    """The integral guard's rule and constants (:mod:`cprd_gym.task.guard`; :class:`agents.rig.Guard` runs it).
+
+    :param engage_limit: the task's latch (``integral_engage_limit``) [m]; None: the guard's default.
+    """
     from cprd_gym.task import guard
 
     return {
         "rule": "action 0 (gain 0) unless engaged (low-passed camera error has exceeded engage_limit since reset), "
         "sway (low-passed RMS of v_camera - J_d(p_camera)^-1 theta_dot, largest axis) <= sway_limit, and "
         "low-passed saturated fraction <= saturation_limit or low-passed camera error > bias_override",
-        "engage_limit_m": guard.ENGAGE_LIMIT,
+        "engage_limit_m": guard.ENGAGE_LIMIT if engage_limit is None else engage_limit,
         "bias_tau_s": guard.BIAS_TAU,
         "sway_limit_m_s": guard.SWAY_LIMIT,
         "sway_start_m_s": guard.SWAY_START,
@@ -95,6 +98,8 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
 
     kwargs = {"scenario": cprd_gym.ENV_IDS[benchmark_scenario(env_id)], **ctrl.env_kwargs}
     task = task_from_env_kwargs(1, kwargs)
+    if task.with_smoothed_action:
+        raise ValueError("export does not support integral_smoothing > 0 yet (agents.rig has no action filter)")
     chosen = OBSERVATION_SETS[task.observe]
     fields = [f for f in OBS_FIELDS if f[0] in chosen] + ([PRIVILEGED_FIELD] if task.privileged else [])
     fields += list(CONTEXT_FIELDS) if task.with_context else []  # the task layer appends them last
@@ -124,7 +129,7 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
             "integral_base_gain": float(task.cfg[CFG["integral_base_gain"]]),
             "alpha": task.alpha,
             "integral_guard": task.guard is not None,
-            "guard": guard_metadata() if task.guard is not None else None,
+            "guard": guard_metadata(task.guard.engage_limit) if task.guard is not None else None,
         },
         "agent_period": task.agent_period,
         "pd": {"K_lp": prm.K_lp, "K_lv": prm.K_lv, "rate_hz": 1.0 / prm.dt, "feedforward": task.scenario.feedforward},

@@ -44,6 +44,8 @@ TASK_KEYS = (
     "integral_dead_zone",
     "integral_base_gain",
     "integral_guard",
+    "integral_engage_limit",
+    "integral_smoothing",
     "residual_smoothing",
     "feedforward",
 )

@@ -49,6 +49,8 @@ class RigSpec:
     :param alpha: filter coefficient of ``setpoint`` / ``voltage`` modes (1 = no filter).
     :param integral_dead_zone: the linear map's exact-zero region: k = integral_gain max(a - dz, 0) / (1 - dz).
     :param integral_guard: the model was trained with the env's integral guard: run :class:`Guard`.
+    :param integral_engage_limit: the guard's latch [m] (``action.guard.engage_limit_m``); None: the
+        guard's default (models exported before 2026-12-18).
     :param integral_base_gain: > 0: the linear map is k = base (1 + a) for a < 0, base + (integral_gain -
         base) a for a >= 0 (a zero action is the PD(+FF)+I loop of gain base).
     :param integral_period: sampling period of the ``integral`` mode's loop [s] (0: the agent period);
@@ -71,6 +73,7 @@ class RigSpec:
     integral_dead_zone: float = 0.0
     integral_guard: bool = False
     integral_base_gain: float = 0.0
+    integral_engage_limit: float | None = None
 
     @property
     def ramp_period(self) -> float:
@@ -117,6 +120,7 @@ class RigSpec:
             integral_dead_zone=float(action.get("integral_dead_zone", 0.0)),
             integral_guard=bool(action.get("integral_guard", False)),
             integral_base_gain=float(action.get("integral_base_gain", 0.0)),
+            integral_engage_limit=(action.get("guard") or {}).get("engage_limit_m"),
         )
 
     @classmethod
@@ -251,7 +255,7 @@ class Guard:
     """
 
     def __init__(self, spec: RigSpec, anchors: np.ndarray | None = None, radii: np.ndarray | None = None) -> None:
-        from cprd_gym.task.guard import IntegralGuard
+        from cprd_gym.task.guard import ENGAGE_LIMIT, IntegralGuard
 
         if not spec.integral_guard:
             raise ValueError("Guard is for models exported with integral_guard=True (spec.integral_guard is false)")
@@ -262,7 +266,8 @@ class Guard:
             raise ValueError(
                 f"anchors must be 4 x 3 and radii 3 values, got {self.anchors.shape} and {self.radii.shape}"
             )
-        self.filters = IntegralGuard(1, spec.agent_period, spec.integral_base_gain)
+        limit = ENGAGE_LIMIT if spec.integral_engage_limit is None else float(spec.integral_engage_limit)
+        self.filters = IntegralGuard(1, spec.agent_period, spec.integral_base_gain, limit)
 
     @staticmethod
     def _measurement(p_meas, v_meas, p_ref, theta_dot, saturation):

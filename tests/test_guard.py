@@ -99,3 +99,45 @@ def test_a_base_gain_makes_zero_action_the_guarded_loop_of_that_gain():
         gym.make("CPRD-v0", **{**GUARDED, "integral_base_gain": 10.0})
     with pytest.raises(ValueError, match="integral_base_gain needs integral_map='linear' and integral_dead_zone=0"):
         gym.make("CPRD-v0", **{**based, "integral_dead_zone": 0.2})
+
+
+def test_a_lower_latch_engages_the_loop_earlier_and_never_later():
+    """``integral_engage_limit``: the latch at 0.5 mm releases the loop before the default 2 mm does (and
+    the default value is the guard's ``ENGAGE_LIMIT``, so omitting it changes nothing)."""
+
+    def first_release(kwargs: dict) -> int:
+        held = [h for *_, h in rollout("CPRD-v0", kwargs, 0.7, 160)]
+        return held.index(False)
+
+    low, default = first_release({**GUARDED, "integral_engage_limit": 0.0005}), first_release(GUARDED)
+    assert low < default
+    assert first_release({**GUARDED, "integral_engage_limit": guard.ENGAGE_LIMIT}) == default
+    assert TaskBatch("default", 1, **{**GUARDED, "integral_engage_limit": 0.001}).guard.engage_limit == 0.001
+    for bad in (0.0, -0.001, float("nan"), "1mm"):
+        with pytest.raises(ValueError, match="integral_engage_limit must be"):
+            gym.make("CPRD-v0", **{**GUARDED, "integral_engage_limit": bad})
+
+
+def test_the_action_filter_sets_the_gain_of_the_actions_average_and_is_observed():
+    """``integral_smoothing``: the applied action follows a first-order filter of the agent's (clipped)
+    actions, appended to the observation; zero actions keep the episode of the unfiltered task, and
+    clips are still counted."""
+    smoothed = {**GUARDED, "integral_smoothing": 0.5}
+    env = gym.make("CPRD-v0", **smoothed)
+    obs, _ = env.reset(seed=3)
+    assert env.observation_space.shape == (gym.make("CPRD-v0", **GUARDED).observation_space.shape[0] + 3,)
+    np.testing.assert_array_equal(obs[-3:], 0.0)
+    alpha = 0.05 / (0.5 + 0.05)
+    for n in range(1, 6):
+        obs, *_, info = env.step(np.full(3, 2.0, np.float32))  # clipped to 1
+        np.testing.assert_allclose(obs[-3:], 1.0 - (1.0 - alpha) ** n, rtol=1e-6)
+    assert info["clipped_actions"] == 5
+    plain = rollout("CPRD-v0", GUARDED, 0.0, 40)
+    filtered = rollout("CPRD-v0", smoothed, 0.0, 40)
+    for (obs_p, residual_p, held_p), (obs_s, residual_s, held_s) in zip(plain, filtered, strict=True):
+        np.testing.assert_array_equal(obs_s[:-3], obs_p)
+        np.testing.assert_array_equal(residual_s, residual_p)
+        assert held_s == held_p
+    assert gym.make("CPRD-v0", integral_smoothing=0.5).observation_space.shape == (34,)  # cartesian: ignored
+    with pytest.raises(ValueError, match="integral_smoothing must be"):
+        gym.make("CPRD-v0", **{**GUARDED, "integral_smoothing": -1.0})

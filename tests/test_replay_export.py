@@ -322,19 +322,21 @@ def test_rig_loop_other_action_modes(mode):
 
 
 @pytest.mark.parametrize(
-    ("scenario", "integral_period", "base_gain"), [("CPRD-v0", None, 0.0), ("CPRD-Paper2-v0", 0.01, 7.0)]
+    ("scenario", "integral_period", "base_gain", "engage_limit"),
+    [("CPRD-v0", None, 0.0, 0.002), ("CPRD-Paper2-v0", 0.01, 7.0, 0.002), ("CPRD-v0", None, 0.0, 0.0005)],
 )
-def test_rig_guard_gates_the_loop_as_the_env_does(scenario, integral_period, base_gain):
+def test_rig_guard_gates_the_loop_as_the_env_does(scenario, integral_period, base_gain, engage_limit):
     """A guarded model's metadata states the guard; :class:`agents.rig.Guard` on the rig's samples holds
     and releases the loop at the env's steps, so the residual stays the env's (Paper2: noise-free, with
-    the loop at 10 ms under 50 ms decisions as in the default formulation, plus a base gain)."""
-    from cprd_gym.task import guard as env_guard
-
+    the loop at 10 ms under 50 ms decisions as in the default formulation, plus a base gain; CPRD-v0
+    also with a lower latch, ``integral_engage_limit``)."""
     kwargs = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05, "feedforward": True,
-              "integral_period": integral_period, "integral_guard": True, "integral_base_gain": base_gain}  # fmt: skip
+              "integral_period": integral_period, "integral_guard": True, "integral_base_gain": base_gain,
+              "integral_engage_limit": engage_limit}  # fmt: skip
     meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), scenario)
     spec = rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in meta.items()})
-    assert spec.integral_guard and meta["action"]["guard"]["engage_limit_m"] == env_guard.ENGAGE_LIMIT
+    assert spec.integral_guard and meta["action"]["guard"]["engage_limit_m"] == engage_limit
+    assert rig.Guard(spec).filters.engage_limit == engage_limit
     env = gym.make(scenario, **kwargs)
     env.unwrapped.task.max_steps = 80
     camera = None
@@ -409,3 +411,9 @@ def test_rig_loop_integrates_at_the_integral_period():
         rig.ResidualLoop(rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in export.rig_metadata(
             Controller("x", PDPolicy(), {**kwargs, "integral_period": None}), "CPRD-v0").items()})).integrate(
             np.zeros(3), np.eye(3))  # fmt: skip
+
+
+def test_export_refuses_an_action_filter_the_rig_cannot_run():
+    kwargs = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05, "integral_smoothing": 0.5}
+    with pytest.raises(ValueError, match="export does not support integral_smoothing > 0"):
+        export.rig_metadata(Controller("x", PDPolicy(), kwargs), "CPRD-v0")

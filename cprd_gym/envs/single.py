@@ -11,6 +11,7 @@ from gymnasium import spaces
 from cprd_gym.physics.kernel import AUX, OBS_CLIP, S_STEP, STATE
 from cprd_gym.task.batch import TaskBatch
 from cprd_gym.task.config import TaskConfig
+from cprd_gym.task.guard import ENGAGE_LIMIT
 from cprd_gym.task.scenarios import Scenario
 
 
@@ -88,6 +89,8 @@ class CPRDEnv(gym.Env):
     period), 33 entries: they tell a steady bias (which integral action removes) from noise, lag and
     sway (which it amplifies). ``observe="errors_context_nosat"`` is that without the saturation (30
     entries), for a policy under the integral guard, which holds the loop where motors saturate.
+    With ``integral_smoothing`` > 0 every set ends in ``smoothed_action`` (3 entries in [-1, 1]): the
+    state of the filter between the ``integral`` mode's action and its gain.
 
     ## Rewards
     The reward is the sum of named terms, each returned in ``info["reward_terms"]``:
@@ -125,9 +128,9 @@ class CPRDEnv(gym.Env):
     ``gymnasium.make("cprd_gym:CPRD-v0", scenario=..., agent_period=0.01, action_mode="cartesian",
     setpoint_bound=None, voltage_bound=5.0, residual_smoothing=0.03, cartesian_bound=1.0,
     cartesian_rate=0.3, integral_gain=10.0, integral_map="linear", integral_period=None,
-    integral_dead_zone=0.0, integral_base_gain=0.0, integral_guard=False, reward="tracking",
-    reward_weights=None, privileged=False, feedforward=None, randomize=None, observe="full",
-    render_mode=None)``; see :class:`cprd_gym.task.config.TaskConfig` for their meaning
+    integral_dead_zone=0.0, integral_base_gain=0.0, integral_guard=False, integral_engage_limit=0.002,
+    integral_smoothing=0.0, reward="tracking", reward_weights=None, privileged=False, feedforward=None,
+    randomize=None, observe="full", render_mode=None)``; see :class:`cprd_gym.task.config.TaskConfig` for their meaning
     (``feedforward=True`` turns the inner loop into PD + u^o).
 
     ``randomize=True`` (or a mapping of :class:`cprd_gym.task.scenarios.Randomization` fields) draws, at
@@ -142,7 +145,8 @@ class CPRDEnv(gym.Env):
       Additions that leave every existing id's default episodes bit-identical (``tests/test_golden.py``):
       ``integral_map``, ``integral_period`` (the integral loop samples the camera faster than the agent
       decides), ``integral_dead_zone``, ``integral_base_gain``, ``integral_guard``
-      (``info["integral_guard_holding"]``), the ``errors_sat`` / ``errors_context`` /
+      (``info["integral_guard_holding"]``), ``integral_engage_limit`` and ``integral_smoothing``
+      (2026-12-18; with a filter the observation ends in ``smoothed_action``), the ``errors_sat`` / ``errors_context`` /
       ``errors_context_nosat`` observation sets, the training mixture ``CPRD-Mix-v0`` and the ``-Gain``
       task ids (``cprd_gym.task.formulation``); the failure penalty is charged once. 2026-12-17: the
       modules moved into layers (this class from ``cprd_gym.env`` to ``cprd_gym.envs.single``; README,
@@ -167,6 +171,8 @@ class CPRDEnv(gym.Env):
         integral_dead_zone: float = 0.0,
         integral_base_gain: float = 0.0,
         integral_guard: bool = False,
+        integral_engage_limit: float = ENGAGE_LIMIT,
+        integral_smoothing: float = 0.0,
         reward: str = "tracking",
         reward_weights: dict[str, float] | None = None,
         privileged: bool = False,

@@ -47,6 +47,7 @@ from cprd_gym.task.config import (
     MAX_AGENT_PERIOD,
     OBSERVATION_SETS,
     REWARD_MODES,
+    SMOOTHED_ACTION_FIELD,
     RewardWeights,
     TaskConfig,
 )
@@ -141,7 +142,10 @@ class TaskBatch:
         self.integral_slices = resolved.integral_slices
         self.integral_period = self.agent_period / self.integral_slices
         guarded = config.integral_guard and self.action_mode == "integral"
-        self.guard = IntegralGuard(num, self.agent_period, config.integral_base_gain) if guarded else None
+        guard_args = (num, self.agent_period, config.integral_base_gain, config.integral_engage_limit)
+        self.guard = IntegralGuard(*guard_args) if guarded else None
+        smoothing = config.integral_smoothing if self.action_mode == "integral" else 0.0
+        self.smoothing_alpha = self.agent_period / (smoothing + self.agent_period) if smoothing > 0 else None
         self._init_observation(config)
         self._allocate()
         self.cfg = self._packed_cfg(float(config.integral_gain))
@@ -156,7 +160,11 @@ class TaskBatch:
         self._full_dim = OBS_DIM + (PRIVILEGED_FIELD[1] if config.privileged else 0)
         self._all_columns = len(self.obs_columns) == self._full_dim
         self.with_context = any(name in OBSERVATION_SETS[config.observe] for name in CONTEXT_NAMES)
-        self.obs_dim = len(self.obs_columns) + (6 if self.with_context else 0)
+        self.with_smoothed_action = config.integral_smoothing > 0 and config.action_mode == "integral"
+        context_dim = sum(f[1] for f in CONTEXT_FIELDS) if self.with_context else 0
+        smoothed_dim = SMOOTHED_ACTION_FIELD[1] if self.with_smoothed_action else 0
+        self.obs_dim = len(self.obs_columns) + context_dim + smoothed_dim
+        self.smoothed_action = np.zeros((num, 3))
         self.context_alpha = config.agent_period / (CONTEXT_TAU + config.agent_period)
         self.error_trend = np.zeros((num, 3))
         self.error_roughness_sq = np.zeros((num, 3))
@@ -273,6 +281,7 @@ class TaskBatch:
         )
         self.error_trend[i] = 0.0
         self.error_roughness_sq[i] = 0.0
+        self.smoothed_action[i] = 0.0
         self.last_error[i] = self.full_obs[i, POS_ERROR]
         if self.guard is not None:
             model = ep.controller.model or ep.plant
@@ -314,6 +323,8 @@ class TaskBatch:
 
     def _step_systems(self, actions: np.ndarray) -> bool:
         """One compiled call for every system; False (nothing changed) when an action is not finite."""
+        if self.smoothing_alpha is not None and np.all(np.isfinite(actions)):
+            actions = self._smoothed(actions)
         if self.guard is not None and np.all(np.isfinite(actions)):
             actions = self.guard.gate(actions)
         stepped = task_step(
@@ -334,6 +345,14 @@ class TaskBatch:
         if stepped and self.guard is not None:
             self.guard.update(self._measurement(slice(0, self.num)))
         return stepped
+
+    def _smoothed(self, actions: np.ndarray) -> np.ndarray:
+        """The actions after the ``integral_smoothing`` filter (its new state); their clips to +-1
+        are counted here, since the kernel sees only the filter's output."""
+        clipped = np.clip(actions, -1.0, 1.0)
+        self.clipped += np.any(clipped != actions, axis=1)
+        self.smoothed_action += self.smoothing_alpha * (clipped - self.smoothed_action)
+        return self.smoothed_action.copy()
 
     def _measurement(self, rows: slice) -> Measurement:
         """The camera's (noisy, unclipped) carrier position and velocity, the motor rates and the
@@ -379,6 +398,8 @@ class TaskBatch:
         if self.with_context:
             context = np.concatenate([self.error_trend, np.sqrt(self.error_roughness_sq)], axis=1)
             obs = np.concatenate([obs, np.clip(context, -OBS_CLIP, OBS_CLIP)], axis=1)
+        if self.with_smoothed_action:
+            obs = np.concatenate([obs, self.smoothed_action], axis=1)
         return obs
 
     @property
@@ -493,6 +514,7 @@ __all__ = [
     "OBS_FIELDS",
     "PRIVILEGED_FIELD",
     "REWARD_MODES",
+    "SMOOTHED_ACTION_FIELD",
     "TERM_NAMES",
     "RewardWeights",
     "TaskBatch",

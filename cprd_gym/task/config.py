@@ -19,6 +19,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from cprd_gym.physics.kernel import E_POS, OBS_FIELDS
+from cprd_gym.task.guard import ENGAGE_LIMIT
 from cprd_gym.task.scenarios import SCENARIOS, Randomization, Scenario
 
 ACTION_MODES = ("cartesian", "integral", "setpoint", "voltage")
@@ -34,6 +35,8 @@ CONTEXT_FIELDS = (
     ("error_roughness", 3, "RMS change of the camera error per agent step, low-passed (0.5 s)", "m", E_POS),
 )
 CONTEXT_NAMES = tuple(f[0] for f in CONTEXT_FIELDS)
+# Appended after the context fields when ``integral_smoothing`` > 0: the state of the action's filter.
+SMOOTHED_ACTION_FIELD = ("smoothed_action", 3, "integral-mode action after its first-order filter", "-", 1.0)
 # Observation sets: "errors" drops what says where the robot is and when (reference position, PD
 # command, saturation, phase), so that a policy must act on tracking errors and cannot key on the
 # task's layout. (A policy trained where motors never saturate leaves its saturation weights
@@ -141,6 +144,15 @@ class TaskConfig:
         action, until the low-passed camera error has exceeded 2 mm once, and while the camera sees sway
         (its velocity disagrees with the encoders' by more than 3 cm/s RMS) or the motors have saturated
         recently (``cprd_gym.task.guard``); needs ``integral_map="linear"``. The other action modes ignore it.
+    :param integral_engage_limit: the guard's latch [m]: the loop stays held until the camera error,
+        low-passed over 0.5 s, has exceeded this on some axis (``cprd_gym.task.guard.ENGAGE_LIMIT``, 2 mm,
+        by default); > 0. Only with ``integral_guard``.
+    :param integral_smoothing: time constant [s] of a first-order filter between the ``integral`` mode's
+        action and the gain it sets (before the guard), >= 0; 0 (the default) applies each action as it
+        comes. With a filter the policy chooses where the gain goes, not what it is this period, so an
+        action that switches between -1 and +1 becomes the gain of its average; the filter's output
+        (``smoothed_action``, 3 entries in [-1, 1]) is then appended to the observation, last. The
+        other action modes ignore it.
     :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
     :param reward_weights: None (the defaults) or a mapping of :class:`RewardWeights` fields.
     :param privileged: observe the wind force.
@@ -166,6 +178,8 @@ class TaskConfig:
     integral_dead_zone: float = 0.0
     integral_base_gain: float = 0.0
     integral_guard: bool = False
+    integral_engage_limit: float = ENGAGE_LIMIT
+    integral_smoothing: float = 0.0
     reward: str = "tracking"
     reward_weights: dict[str, float] | None = None
     privileged: bool = False
@@ -259,13 +273,15 @@ class TaskConfig:
             "cartesian_bound",
             "cartesian_rate",
             "integral_gain",
+            "integral_engage_limit",
+            "integral_smoothing",
         ):
             value = getattr(self, name)
             if not is_finite_number(value):
                 raise ValueError(f"{name} must be a finite number, got {value!r}")
 
     def _check_ranges(self) -> None:
-        """The bounds, the offset rate and the gain > 0, the smoothing >= 0."""
+        """The bounds, the offset rate, the gain and the latch > 0, the smoothings >= 0."""
         if not (math.isfinite(self.voltage_bound) and self.voltage_bound > 0):
             raise ValueError(f"voltage_bound must be > 0 V, got {self.voltage_bound!r}")
         for name in ("cartesian_bound", "cartesian_rate", "integral_gain"):
@@ -274,6 +290,10 @@ class TaskConfig:
                 raise ValueError(f"{name} must be > 0, got {value!r}")
         if not (math.isfinite(self.residual_smoothing) and self.residual_smoothing >= 0):
             raise ValueError(f"residual_smoothing must be >= 0 s, got {self.residual_smoothing!r}")
+        if not self.integral_engage_limit > 0:
+            raise ValueError(f"integral_engage_limit must be > 0 m, got {self.integral_engage_limit!r}")
+        if not self.integral_smoothing >= 0:
+            raise ValueError(f"integral_smoothing must be >= 0 s, got {self.integral_smoothing!r}")
 
 
 def _weights_from(reward_weights: object) -> RewardWeights:

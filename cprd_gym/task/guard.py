@@ -41,7 +41,7 @@ SATURATION_TAU = 10.0  # [s]
 SATURATION_LIMIT = 0.02  # low-passed saturated fraction above which the loop is held ...
 BIAS_TAU = 0.5  # [s]
 BIAS_OVERRIDE = 0.02  # [m] ... unless the low-passed camera error is larger than this (largest axis)
-ENGAGE_LIMIT = 0.002  # [m] the loop engages once the low-passed camera error has exceeded this
+ENGAGE_LIMIT = 0.002  # [m] the loop engages once the low-passed camera error has exceeded this (the default)
 SINGULAR_DISAGREEMENT = 10.0  # [m/s] counted where the model's J_d is singular: held (finite, so the filter recovers)
 
 
@@ -60,10 +60,13 @@ class Measurement(NamedTuple):
 class IntegralGuard:
     """The guard's filter state for ``num`` systems stepped every ``agent_period`` seconds; a held
     system's action becomes ``off_action``, the action of gain 0 in the ``integral`` mode's linear map
-    (0, or -1 with an ``integral_base_gain``)."""
+    (0, or -1 with an ``integral_base_gain``); ``engage_limit`` is the latch [m]."""
 
-    def __init__(self, num: int, agent_period: float, integral_base_gain: float = 0.0) -> None:
+    def __init__(
+        self, num: int, agent_period: float, integral_base_gain: float = 0.0, engage_limit: float = ENGAGE_LIMIT
+    ) -> None:
         self.off_action = -1.0 if integral_base_gain > 0 else 0.0
+        self.engage_limit = engage_limit
         self.sway_alpha = agent_period / (SWAY_TAU + agent_period)
         self.saturation_alpha = agent_period / (SATURATION_TAU + agent_period)
         self.sway_sq = np.full((num, 3), SWAY_START**2)
@@ -98,7 +101,7 @@ class IntegralGuard:
         self.sway_sq[rows] += self.sway_alpha * (disagreement**2 - self.sway_sq[rows])
         self.saturation[rows] += self.saturation_alpha * (measured.saturation.max(axis=1) - self.saturation[rows])
         self.bias[rows] += self.bias_alpha * (measured.position_error - self.bias[rows])
-        self.engaged[rows] |= np.abs(self.bias[rows]).max(axis=1) > ENGAGE_LIMIT
+        self.engaged[rows] |= np.abs(self.bias[rows]).max(axis=1) > self.engage_limit
 
     def _encoder_velocity(self, rows: slice, position: np.ndarray, motor_rate: np.ndarray) -> np.ndarray:
         """J_d(p)^-1 theta_dot with each system's model (batched ``kinematics.jacobian``); NaN where singular."""
