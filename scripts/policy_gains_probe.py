@@ -4,7 +4,8 @@
 agent with its task, as ``agents.benchmark`` loads it) on CPRD-v0's validation seeds 1 000 000 + i and
 on CPRD-Paper2-v0, and prints the fraction of steps the guard held the loop and, over the other steps,
 each axis's mean gain, its spread in time and the 5-95 % range of the action x 10 /s (with no base
-gain an action below 0 is gain 0). README: "What was tried on 2026-12-17".
+gain an action below 0 is gain 0); for a model trained with ``integral_smoothing``, the same of the
+filtered action that sets the gain. README: "What was tried on 2026-12-17" and "... 2026-12-18".
 """
 
 from __future__ import annotations
@@ -18,9 +19,10 @@ import cprd_gym  # noqa: F401 - registers the env ids
 from agents.evaluation import VALIDATION_SEED0, load_model
 
 
-def actions_of(ctrl, scenario: str, seeds: list[int]) -> tuple[np.ndarray, np.ndarray]:
-    """The actions of every step and whether the guard held the loop at each."""
-    actions, held = [], []
+def actions_of(ctrl, scenario: str, seeds: list[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The actions of every step, the actions after the ``integral_smoothing`` filter (the actions
+    themselves without one) and whether the guard held the loop at each."""
+    actions, filtered, held = [], [], []
     for seed in seeds:
         env = gym.make(scenario, **ctrl.env_kwargs)
         obs, _ = env.reset(seed=seed)
@@ -29,9 +31,18 @@ def actions_of(ctrl, scenario: str, seeds: list[int]) -> tuple[np.ndarray, np.nd
             action = ctrl.act(obs)
             obs, _, terminated, truncated, info = env.step(action)
             actions.append(action)
+            task = env.unwrapped.task
+            filtered.append(task.smoothed_action[0].copy() if task.with_smoothed_action else action)
             held.append(info["integral_guard_holding"])
             done = terminated or truncated
-    return np.array(actions), np.array(held)
+    return np.array(actions), np.array(filtered), np.array(held)
+
+
+def describe(actions: np.ndarray) -> str:
+    acting = 10 * actions.astype(np.float64)  # action x 10 /s; below 0: gain 0
+    mean, spread = np.round(acting.mean(axis=0), 1).tolist(), np.round(acting.std(axis=0), 1).tolist()
+    low, high = np.percentile(acting, 5), np.percentile(acting, 95)
+    return f"mean of 10 a {mean} /s, spread in time {spread}, 5-95 % {low:.1f} to {high:.1f}"
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -47,17 +58,14 @@ def main(argv: list[str] | None = None) -> None:
             ("CPRD-v0", [VALIDATION_SEED0 + i for i in range(args.episodes)]),
             ("CPRD-Paper2-v0", [0]),
         ):
-            actions, held = actions_of(ctrl, scenario, seeds)
+            actions, filtered, held = actions_of(ctrl, scenario, seeds)
             if held.all():
                 print(f"{path} on {scenario}: the guard held the loop at every step", flush=True)
                 continue
-            acting = 10 * actions[~held].astype(np.float64)  # action x 10 /s; below 0: gain 0
-            mean, spread = np.round(acting.mean(axis=0), 1).tolist(), np.round(acting.std(axis=0), 1).tolist()
-            print(
-                f"{path} on {scenario}: held {held.mean():.2f} of the steps; acting: mean of 10 a {mean} /s, "
-                f"spread in time {spread}, 5-95 % {np.percentile(acting, 5):.1f} to {np.percentile(acting, 95):.1f}",
-                flush=True,
-            )
+            line = f"{path} on {scenario}: held {held.mean():.2f} of the steps; acting: {describe(actions[~held])}"
+            if ctrl.env_kwargs.get("integral_smoothing"):
+                line += f"; filtered: {describe(filtered[~held])}"
+            print(line, flush=True)
 
 
 if __name__ == "__main__":
