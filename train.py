@@ -293,7 +293,7 @@ def _error(message: str) -> int:
 def load_resume(args, env, run_dir_hint: Path, normalize: bool, task: dict):
     """The verified checkpoint unit of ``--resume`` loaded onto ``env`` (ValueError when unusable)."""
     from agents.algos import ALGOS, OFF_POLICY
-    from agents.persist import UnitError, clean_stale_temps, read_task_record, unit_part, verify_unit
+    from agents.persist import UnitError, clean_stale_temps, read_task_record, task_changes, unit_part, verify_unit
 
     path = args.resume
     if not path.is_file():
@@ -307,10 +307,9 @@ def load_resume(args, env, run_dir_hint: Path, normalize: bool, task: dict):
         raise ValueError(f"--resume {exc}") from None
     if record.get("algo") not in (None, args.algo):
         raise ValueError(f"--resume {path}: a {record['algo']} model, not {args.algo}")
-    trained = record.get("env_kwargs", task["env_kwargs"])
-    changed = sorted(k for k in task["env_kwargs"] if trained.get(k) != task["env_kwargs"][k])
+    changed = task_changes(record.get("env_kwargs", task["env_kwargs"]), task["env_kwargs"])
     if changed:
-        diff = ", ".join(f"{k}: {trained.get(k)!r} -> {task['env_kwargs'][k]!r}" for k in changed)
+        diff = ", ".join(changed)
         raise ValueError(f"--resume {path}: the config changes the task the model was trained on ({diff})")
     stats = unit_part(path, manifest, "vecnormalize")
     if normalize:

@@ -129,7 +129,7 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
             "integral_base_gain": float(task.cfg[CFG["integral_base_gain"]]),
             "alpha": task.alpha,
             "integral_guard": task.guard is not None,
-            "guard": guard_metadata(task.guard.engage_limit) if task.guard is not None else None,
+            "guard": guard_metadata(float(task.guard.engage_limit)) if task.guard is not None else None,
         },
         "agent_period": task.agent_period,
         "pd": {"K_lp": prm.K_lp, "K_lv": prm.K_lv, "rate_hz": 1.0 / prm.dt, "feedforward": task.scenario.feedforward},
@@ -223,9 +223,9 @@ def main(argv: list[str] | None = None) -> int:
 
     try:
         ctrl, trained_on = load_controller(args.model)
+        out = export_onnx(ctrl, args.scenario or trained_on or "CPRD-v0", args.out)
     except ValueError as exc:
         return fail(str(exc))
-    out = export_onnx(ctrl, args.scenario or trained_on or "CPRD-v0", args.out)
     print(f"wrote {out} ({out.stat().st_size / 1024:.0f} KiB); onnxruntime latency {latency_us(out):.0f} µs per call")
     return 0
 

@@ -93,6 +93,13 @@ def task_record(env_kwargs: dict[str, Any], **extra: Any) -> dict[str, Any]:
     return {"format": TASK_FORMAT, "env_kwargs": task, **extra}
 
 
+def task_changes(trained: dict[str, Any], new: dict[str, Any]) -> list[str]:
+    """``"key: old -> new"`` for every task key on which the env arguments ``new`` differ from a saved
+    record's ``trained`` ones; a key the record lacks (saved before the key existed) has its default."""
+    old, now = task_record(trained)["env_kwargs"], task_record(new)["env_kwargs"]
+    return [f"{k}: {old[k]!r} -> {now[k]!r}" for k in TASK_KEYS if old[k] != now[k]]
+
+
 def _plain(value: Any) -> Any:
     """JSON-able copy of a YAML / numpy value."""
     if hasattr(value, "tolist"):
@@ -305,6 +312,7 @@ __all__ = [
     "read_task_record",
     "recover",
     "save_unit",
+    "task_changes",
     "task_record",
     "verify_unit",
 ]

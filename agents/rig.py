@@ -10,8 +10,9 @@ every agent period, the rig does what the env does (``cprd_gym.physics.kernel.ob
    set to 0, the fields the policy was trained with selected in their order (all of it from the
    model's metadata, :class:`RigSpec`);
 3. the policy: ``action = session.run(None, {"observation": obs[None]})[0][0]``;
-4. :class:`Guard` (models trained with ``integral_guard=True``): the action of a held loop becomes 0
-   (the same filters as the env's, :mod:`cprd_gym.task.guard`, on the rig's samples);
+4. :class:`Guard` (models trained with ``integral_guard=True``): the action of a held loop becomes 0 (-1 with
+   a base gain: gain 0 either way; the same filters as the env's, :mod:`cprd_gym.task.guard`, on the rig's
+   samples);
 5. :class:`ResidualLoop`: the action drives the residual the PD gets over the next period, as in the
    env: ``integral`` and ``cartesian`` modes integrate a Cartesian offset dp of the reference (the PD's
    motor-angle reference gets J_model(p_ref) dp, ramped linearly across the period), ``setpoint`` a

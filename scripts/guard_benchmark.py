@@ -12,6 +12,7 @@ README: "What was tried on 2026-12-16, second part" and "What was tried on 2026-
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 import numpy as np
@@ -43,8 +44,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--engage-limit", type=float, nargs="+", default=[1e3 * ENGAGE_LIMIT], metavar="MM (> 0)")
     parser.add_argument("--seeds", choices=sorted(SEED0), default="evaluation")
     args = parser.parse_args(argv)
-    if not all(m > 0 for m in args.engage_limit):
-        parser.error(f"--engage-limit must be > 0 mm, got {args.engage_limit}")
+    if not all(math.isfinite(m) and m > 0 for m in args.engage_limit) or len(set(args.engage_limit)) < len(
+        args.engage_limit
+    ):
+        parser.error(f"--engage-limit must be distinct finite numbers > 0 (mm), got {args.engage_limit}")
     t0 = time.time()
     seeds = [SEED0[args.seeds] + i for i in range(args.episodes)]
     for randomize in (False, True):

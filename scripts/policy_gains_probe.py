@@ -3,8 +3,8 @@
 ``python scripts/policy_gains_probe.py MODEL [MODEL ...] [--episodes 4]`` runs each model (a saved
 agent with its task, as ``agents.benchmark`` loads it) on CPRD-v0's validation seeds 1 000 000 + i and
 on CPRD-Paper2-v0, and prints the fraction of steps the guard held the loop and, over the other steps,
-each axis's mean gain, its spread in time and the 5-95 % range of the action x 10 /s (with no base
-gain an action below 0 is gain 0); for a model trained with ``integral_smoothing``, the same of the
+each axis's mean gain, its spread in time and the 5-95 % range of the action x integral_gain (10 /s;
+with no base gain an action below 0 is gain 0); for a model trained with ``integral_smoothing``, the same of the
 filtered action that sets the gain. README: "What was tried on 2026-12-17" and "... 2026-12-18".
 """
 
@@ -17,6 +17,7 @@ import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
 from agents.evaluation import VALIDATION_SEED0, load_model
+from cprd_gym.task.config import TaskConfig
 
 
 def actions_of(ctrl, scenario: str, seeds: list[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -25,24 +26,24 @@ def actions_of(ctrl, scenario: str, seeds: list[int]) -> tuple[np.ndarray, np.nd
     actions, filtered, held = [], [], []
     for seed in seeds:
         env = gym.make(scenario, **ctrl.env_kwargs)
-        obs, _ = env.reset(seed=seed)
+        obs, info = env.reset(seed=seed)
         done = False
         while not done:
             action = ctrl.act(obs)
+            held.append(info["integral_guard_holding"])  # the guard's decision for this step, made after the last
             obs, _, terminated, truncated, info = env.step(action)
             actions.append(action)
             task = env.unwrapped.task
             filtered.append(task.smoothed_action[0].copy() if task.with_smoothed_action else action)
-            held.append(info["integral_guard_holding"])
             done = terminated or truncated
     return np.array(actions), np.array(filtered), np.array(held)
 
 
-def describe(actions: np.ndarray) -> str:
-    acting = 10 * actions.astype(np.float64)  # action x 10 /s; below 0: gain 0
+def describe(actions: np.ndarray, full_gain: float) -> str:
+    acting = full_gain * actions.astype(np.float64)  # action x integral_gain; below 0: gain 0
     mean, spread = np.round(acting.mean(axis=0), 1).tolist(), np.round(acting.std(axis=0), 1).tolist()
     low, high = np.percentile(acting, 5), np.percentile(acting, 95)
-    return f"mean of 10 a {mean} /s, spread in time {spread}, 5-95 % {low:.1f} to {high:.1f}"
+    return f"mean of {full_gain:g} a {mean} /s, spread in time {spread}, 5-95 % {low:.1f} to {high:.1f}"
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -62,9 +63,11 @@ def main(argv: list[str] | None = None) -> None:
             if held.all():
                 print(f"{path} on {scenario}: the guard held the loop at every step", flush=True)
                 continue
-            line = f"{path} on {scenario}: held {held.mean():.2f} of the steps; acting: {describe(actions[~held])}"
+            full_gain = TaskConfig.from_kwargs(ctrl.env_kwargs).integral_gain
+            line = f"{path} on {scenario}: held {held.mean():.2f} of the steps; acting: "
+            line += describe(actions[~held], full_gain)
             if ctrl.env_kwargs.get("integral_smoothing"):
-                line += f"; filtered: {describe(filtered[~held])}"
+                line += f"; filtered: {describe(filtered[~held], full_gain)}"
             print(line, flush=True)
 
 

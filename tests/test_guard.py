@@ -119,25 +119,43 @@ def test_a_lower_latch_engages_the_loop_earlier_and_never_later():
 
 
 def test_the_action_filter_sets_the_gain_of_the_actions_average_and_is_observed():
-    """``integral_smoothing``: the applied action follows a first-order filter of the agent's (clipped)
-    actions, appended to the observation; zero actions keep the episode of the unfiltered task, and
-    clips are still counted."""
-    smoothed = {**GUARDED, "integral_smoothing": 0.5}
-    env = gym.make("CPRD-v0", **smoothed)
-    obs, _ = env.reset(seed=3)
-    assert env.observation_space.shape == (gym.make("CPRD-v0", **GUARDED).observation_space.shape[0] + 3,)
-    np.testing.assert_array_equal(obs[-3:], 0.0)
-    alpha = 0.05 / (0.5 + 0.05)
-    for n in range(1, 6):
-        obs, *_, info = env.step(np.full(3, 2.0, np.float32))  # clipped to 1
-        np.testing.assert_allclose(obs[-3:], 1.0 - (1.0 - alpha) ** n, rtol=1e-6)
-    assert info["clipped_actions"] == 5
-    plain = rollout("CPRD-v0", GUARDED, 0.0, 40)
-    filtered = rollout("CPRD-v0", smoothed, 0.0, 40)
-    for (obs_p, residual_p, held_p), (obs_s, residual_s, held_s) in zip(plain, filtered, strict=True):
+    """``integral_smoothing``: the step with the agent's (clipped) action is the unfiltered task's step
+    with the filter's output, bit for bit; the filter's state ends the observation and restarts at 0."""
+    unguarded = {**GUARDED, "integral_guard": False}
+    smoothed, plain = gym.make("CPRD-v0", **unguarded, integral_smoothing=0.5), gym.make("CPRD-v0", **unguarded)
+    obs_s, _ = smoothed.reset(seed=3)
+    obs_p, _ = plain.reset(seed=3)
+    assert obs_s.shape == (obs_p.shape[0] + 3,) and smoothed.observation_space.shape == obs_s.shape
+    np.testing.assert_array_equal(obs_s[-3:], 0.0)
+    alpha, state = smoothed.unwrapped.task.smoothing_alpha, np.zeros(3)
+    assert alpha == pytest.approx(0.05 / 0.55)
+    for n in range(40):
+        action = np.array([2.0, -0.3, 0.8 if n % 2 else -0.8])  # clipped to 1 on x; y held off; z switching
+        state = state + alpha * (np.clip(action, -1.0, 1.0) - state)
+        obs_s, reward_s, *_, info_s = smoothed.unwrapped.step(action)
+        obs_p, reward_p, *_, info_p = plain.unwrapped.step(state.copy())
         np.testing.assert_array_equal(obs_s[:-3], obs_p)
-        np.testing.assert_array_equal(residual_s, residual_p)
-        assert held_s == held_p
+        np.testing.assert_array_equal(obs_s[-3:], state.astype(np.float32))
+        assert reward_s == reward_p
+    assert info_s["clipped_actions"] == 40 and info_p["clipped_actions"] == 0
+    assert np.abs(plain.unwrapped.task.residual[0]).max() > 1e-4  # the loop acted
+    obs_s, _ = smoothed.reset(seed=4)
+    np.testing.assert_array_equal(obs_s[-3:], 0.0)
+    batch = TaskBatch("default", 2, **unguarded, integral_smoothing=0.5)
+    batch.smoothed_action[:] = 0.5
+    batch.reset_one(1, np.random.default_rng(0))  # a vector env's auto-reset of system 1
+    np.testing.assert_array_equal(batch.smoothed_action, [[0.5] * 3, [0.0] * 3])
     assert gym.make("CPRD-v0", integral_smoothing=0.5).observation_space.shape == (34,)  # cartesian: ignored
-    with pytest.raises(ValueError, match="integral_smoothing must be"):
-        gym.make("CPRD-v0", **{**GUARDED, "integral_smoothing": -1.0})
+    for bad in (-1.0, float("inf"), "fast"):
+        with pytest.raises(ValueError, match="integral_smoothing must be"):
+            gym.make("CPRD-v0", **{**GUARDED, "integral_smoothing": bad})
+
+
+def test_clipped_actions_are_counted_while_the_guard_holds():
+    """The guard replaces a held system's action after the clip is counted, so ``clipped_actions``
+    counts the agent's out-of-range actions whether or not the loop acts."""
+    env = gym.make("CPRD-v0", **GUARDED)
+    env.reset(seed=3)
+    for _ in range(5):
+        *_, info = env.step(np.full(3, 2.0, np.float32))
+    assert info["integral_guard_holding"] and info["clipped_actions"] == 5

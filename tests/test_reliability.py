@@ -303,6 +303,15 @@ def test_resume_refuses_a_config_that_changes_the_task(run_dir, tmp_path, capsys
     assert "agent_period: 0.05 -> 0.02" in capsys.readouterr().err and not any(tmp_path.iterdir())
 
 
+def test_a_record_saved_before_a_task_key_existed_has_its_default():
+    """--resume compares the tasks with :func:`persist.task_changes`: a key missing from an older
+    record (``integral_smoothing`` before 2026-12-18) is its default, not a change."""
+    old = {k: v for k, v in TASK["env_kwargs"].items() if k not in ("integral_engage_limit", "integral_smoothing")}
+    assert persist.task_changes(old, TASK["env_kwargs"]) == []
+    smoothed = {**TASK["env_kwargs"], "integral_smoothing": 0.5}
+    assert persist.task_changes(old, smoothed) == ["integral_smoothing: 0.0 -> 0.5"]
+
+
 def test_benchmark_refuses_a_mismatched_unit_in_one_line(run_dir, tmp_path):
     copy = tmp_path / "run"
     shutil.copytree(run_dir, copy)

@@ -89,8 +89,8 @@ class CPRDEnv(gym.Env):
     period), 33 entries: they tell a steady bias (which integral action removes) from noise, lag and
     sway (which it amplifies). ``observe="errors_context_nosat"`` is that without the saturation (30
     entries), for a policy under the integral guard, which holds the loop where motors saturate.
-    With ``integral_smoothing`` > 0 every set ends in ``smoothed_action`` (3 entries in [-1, 1]): the
-    state of the filter between the ``integral`` mode's action and its gain.
+    In ``integral`` mode with ``integral_smoothing`` > 0 every set ends in ``smoothed_action`` (3
+    entries in [-1, 1]): the state of the filter between the action and its gain.
 
     ## Rewards
     The reward is the sum of named terms, each returned in ``info["reward_terms"]``:
@@ -104,7 +104,9 @@ class CPRDEnv(gym.Env):
     | ``saturation`` | -w mean fraction of the period the motors were saturated | 1.0 |
     | ``failure`` | -w once, when the episode terminates on a failure | 50 |
 
-    e_PD is the error of a PD-only shadow rollout driven by the same disturbance realisation.
+    ``effort`` and ``rate`` see the applied action: the guard's on held steps, the filter's output with
+    ``integral_smoothing``. e_PD is the error of a PD-only shadow rollout driven by the same disturbance
+    realisation.
     ``tracking`` is the default: it needs no shadow rollout (half the physics per step) and differs
     from ``pd_relative`` only by a term the agent cannot influence (PD's error depends on the episode's
     reference and wind alone), so both have the same optimal policy; ``pd_relative`` makes the return

@@ -323,10 +323,14 @@ class TaskBatch:
 
     def _step_systems(self, actions: np.ndarray) -> bool:
         """One compiled call for every system; False (nothing changed) when an action is not finite."""
-        if self.smoothing_alpha is not None and np.all(np.isfinite(actions)):
-            actions = self._smoothed(actions)
-        if self.guard is not None and np.all(np.isfinite(actions)):
-            actions = self.guard.gate(actions)
+        filtered = self.smoothing_alpha is not None or self.guard is not None
+        if filtered and np.all(np.isfinite(actions)):
+            actions = self._counted_clip(actions)  # the kernel sees only what the filter and the guard let through
+            if self.smoothing_alpha is not None:
+                self.smoothed_action += self.smoothing_alpha * (actions - self.smoothed_action)
+                actions = self.smoothed_action.copy()
+            if self.guard is not None:
+                actions = self.guard.gate(actions)
         stepped = task_step(
             actions,
             self.mem,
@@ -346,13 +350,11 @@ class TaskBatch:
             self.guard.update(self._measurement(slice(0, self.num)))
         return stepped
 
-    def _smoothed(self, actions: np.ndarray) -> np.ndarray:
-        """The actions after the ``integral_smoothing`` filter (its new state); their clips to +-1
-        are counted here, since the kernel sees only the filter's output."""
+    def _counted_clip(self, actions: np.ndarray) -> np.ndarray:
+        """The agent's actions clipped to +-1, each system's clip counted (``info["clipped_actions"]``)."""
         clipped = np.clip(actions, -1.0, 1.0)
         self.clipped += np.any(clipped != actions, axis=1)
-        self.smoothed_action += self.smoothing_alpha * (clipped - self.smoothed_action)
-        return self.smoothed_action.copy()
+        return clipped
 
     def _measurement(self, rows: slice) -> Measurement:
         """The camera's (noisy, unclipped) carrier position and velocity, the motor rates and the
@@ -392,8 +394,9 @@ class TaskBatch:
 
     @property
     def obs(self) -> np.ndarray:
-        """Current observations (num, obs_dim), float64: the selected columns of ``full_obs`` and, for
-        observation sets with context fields, the error trend and roughness (clipped like the rest)."""
+        """Current observations (num, obs_dim), float64: the selected columns of ``full_obs``, for
+        observation sets with context fields the error trend and roughness (clipped like the rest), and
+        with ``integral_smoothing`` the action filter's state (``smoothed_action``), last."""
         obs = self.full_obs if self._all_columns else self.full_obs[:, self.obs_columns]
         if self.with_context:
             context = np.concatenate([self.error_trend, np.sqrt(self.error_roughness_sq)], axis=1)

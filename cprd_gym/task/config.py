@@ -140,10 +140,11 @@ class TaskConfig:
         action a is then exactly the classical PD(+FF)+I loop of gain integral_gain * a at that rate.
         Must divide the agent period into a whole number of whole substeps; the other action modes
         ignore it.
-    :param integral_guard: hold the ``integral`` mode's loop (gain 0, its offset kept), whatever the
-        action, until the low-passed camera error has exceeded 2 mm once, and while the camera sees sway
-        (its velocity disagrees with the encoders' by more than 3 cm/s RMS) or the motors have saturated
-        recently (``cprd_gym.task.guard``); needs ``integral_map="linear"``. The other action modes ignore it.
+    :param integral_guard: hold the ``integral`` mode's loop (gain 0, its offset kept), whatever the action,
+        until the low-passed camera error has exceeded ``integral_engage_limit`` (2 mm) once, and while the
+        camera sees sway (its velocity disagrees with the encoders' by more than 3 cm/s RMS) or the motors
+        have saturated recently (``cprd_gym.task.guard``); needs ``integral_map="linear"``. The other action
+        modes ignore it.
     :param integral_engage_limit: the guard's latch [m]: the loop stays held until the camera error,
         low-passed over 0.5 s, has exceeded this on some axis (``cprd_gym.task.guard.ENGAGE_LIMIT``, 2 mm,
         by default); > 0. Only with ``integral_guard``.
@@ -151,8 +152,10 @@ class TaskConfig:
         action and the gain it sets (before the guard), >= 0; 0 (the default) applies each action as it
         comes. With a filter the policy chooses where the gain goes, not what it is this period, so an
         action that switches between -1 and +1 becomes the gain of its average; the filter's output
-        (``smoothed_action``, 3 entries in [-1, 1]) is then appended to the observation, last. The
-        other action modes ignore it.
+        (``smoothed_action``, 3 entries in [-1, 1]) is then appended to the observation, last, and the
+        ``effort`` and ``rate`` reward terms see the filtered action (as they see the guard's on held
+        steps), so the rate term no longer charges the agent's own switching. The other action modes
+        ignore it.
     :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
     :param reward_weights: None (the defaults) or a mapping of :class:`RewardWeights` fields.
     :param privileged: observe the wind force.

@@ -7,9 +7,10 @@ where the PD already tracks to a fraction of a millimetre (CPRD-Saturating-v0, P
 loop (gain 0; the offset built up so far stays) unless all three of these, each computed from what
 the agent observes, allow it:
 
-* **engaged**: the camera error, low-passed over ``BIAS_TAU``, has exceeded ``ENGAGE_LIMIT`` (2 mm)
-  on some axis since the reset (a latch). With 2 mm camera noise the filtered noise alone stays
-  under about 1.5 mm; a calibration bias of a centimetre crosses 2 mm within a few steps.
+* **engaged**: the camera error, low-passed over ``BIAS_TAU``, has exceeded ``ENGAGE_LIMIT`` (2 mm; the env
+  argument ``integral_engage_limit``) on some axis since the reset (a latch). With 2 mm camera noise the
+  filtered noise alone stays under about 1.5 mm; a calibration bias of a centimetre crosses 2 mm within a few
+  steps.
 * **no sway**: the RMS disagreement between the camera's carrier velocity and the velocity the
   encoders imply through the PD's rigid-rope model (v_camera - J_d(p_camera)^-1 theta_dot),
   low-passed over ``SWAY_TAU``, largest axis, is under ``SWAY_LIMIT``. With rigid ropes the two
