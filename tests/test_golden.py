@@ -94,6 +94,12 @@ def test_the_golden_file_covers_every_id_mode_rope_model_and_randomisation(golde
                     prefix = f"{path}/{env_id}/{mode}/randomize={randomize}/"
                     assert {prefix + "obs", prefix + "reward"} <= keys
                     assert any(k.startswith(prefix + "info.reward_terms.") for k in keys)
+    from cprd_gym.task.formulation import TASK_IDS
+
+    for task_id in TASK_IDS:
+        for randomize in (False, True):
+            prefix = f"make/{task_id}/default_formulation/randomize={randomize}/"
+            assert {prefix + "obs", prefix + "info.integral_guard_holding"} <= keys
     assert {"example/1/p", "example/2/p"} <= keys
     assert all(f"simulate/{name}/p" in keys for name in SCENARIOS)
 

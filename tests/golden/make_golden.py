@@ -8,6 +8,9 @@ exactly the change the test exists to catch. Say in the commit why the episodes 
 What is recorded (each array compared as float64 with ``np.array_equal``, through a 64-bit digest of
 its values, on a machine of the kind that wrote the file; every array is also stored whole):
 
+- the default training formulation's task ids (``cprd_gym.task.formulation.TASK_IDS``: integral mode,
+  10 ms loop under the guard, ``errors_context``) x randomisation on/off, through ``gymnasium.make``, for
+  an episode long enough for the guard to release the loop (added 2026-12-18);
 - every registered CPR-D id x action mode x randomisation on/off, through ``gymnasium.make`` (with
   its default wrappers), ``gymnasium.make_vec`` (the native vector env, with autoresets) and
   :class:`cprd_gym.envs.sb3.CPRDSB3VecEnv` (same-step resets): observations, rewards, reward terms and
@@ -34,11 +37,13 @@ from cprd_gym.experiments.paper import run_example
 from cprd_gym.physics.disturbances import Disturbance
 from cprd_gym.physics.simulator import ControllerConfig, simulate
 from cprd_gym.physics.trajectory import paper_line
+from cprd_gym.task.formulation import TASK_IDS
 from cprd_gym.task.scenarios import SCENARIOS
 
 GOLDEN = Path(__file__).with_name("episodes.npz")
 MODES = ("cartesian", "integral", "setpoint", "voltage")
 SINGLE_STEPS = (12, 8)  # two episodes: reset(seed), 12 steps, reset(), 8 steps
+FORMULATION_STEPS = (80, 8)  # 4 s at 50 ms: the guard releases CPRD-v0's loop after 1.7-3 s
 VECTOR_ENVS, VECTOR_STEPS, VECTOR_EPISODE = 2, 14, 6  # short episodes, so autoresets happen
 EXAMPLE_THIN = 2000  # keep every this many substeps of the paper Examples' logs
 SIM_DURATION, SIM_THIN = 0.3, 100
@@ -71,11 +76,14 @@ def _stack(tag: str, series: dict[str, list], record: dict[str, np.ndarray]) -> 
         record[f"{tag}/{name}"] = np.stack(values)
 
 
-def single_env(env_id: str, mode: str, randomize: bool, seed: int) -> dict[str, list]:
-    env = gym.make(env_id, action_mode=mode, randomize=randomize)
+def single_env(
+    env_id: str, mode: str | None, randomize: bool, seed: int, episode_steps: tuple[int, ...] = SINGLE_STEPS
+) -> dict[str, list]:
+    """Seeded episodes through ``gymnasium.make``; ``mode`` None keeps the id's own formulation."""
+    env = gym.make(env_id, randomize=randomize, **({} if mode is None else {"action_mode": mode}))
     rng = np.random.default_rng(seed)
     series: dict[str, list] = {}
-    for episode, steps in enumerate(SINGLE_STEPS):
+    for episode, steps in enumerate(episode_steps):
         obs, info = env.reset(seed=seed if episode == 0 else None)
         series.setdefault("obs", []).append(np.asarray(obs, dtype=np.float64))
         series.setdefault("reward", []).append(np.float64(np.nan))
@@ -167,6 +175,10 @@ def episodes() -> dict[str, np.ndarray]:
                 _stack(f"make/{key}", single_env(env_id, mode, randomize, seed), record)
                 _stack(f"make_vec/{key}", native_vector_env(env_id, mode, randomize, seed), record)
                 _stack(f"sb3/{key}", sb3_vec_env(env_id, mode, randomize, seed), record)
+    for index, task_id in enumerate(sorted(TASK_IDS)):
+        for randomize in (False, True):
+            series = single_env(task_id, None, randomize, 500_000 + 10 * index + int(randomize), FORMULATION_STEPS)
+            _stack(f"make/{task_id}/default_formulation/randomize={randomize}", series, record)
     for n in (1, 2):
         _log_record(f"example/{n}", run_example(n), EXAMPLE_THIN, record)
     for index, (name, scenario) in enumerate(sorted(SCENARIOS.items())):
