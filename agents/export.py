@@ -98,8 +98,10 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
 
     kwargs = {"scenario": cprd_gym.ENV_IDS[benchmark_scenario(env_id)], **ctrl.env_kwargs}
     task = task_from_env_kwargs(1, kwargs)
-    if task.with_smoothed_action:
-        raise ValueError("export does not support integral_smoothing > 0 yet (agents.rig has no action filter)")
+    if task.with_smoothed_action or task.shared_gain:
+        raise ValueError(
+            "export does not support integral_smoothing > 0 or integral_axes='shared' yet (agents.rig runs neither)"
+        )
     chosen = OBSERVATION_SETS[task.observe]
     fields = [f for f in OBS_FIELDS if f[0] in chosen] + ([PRIVILEGED_FIELD] if task.privileged else [])
     fields += list(CONTEXT_FIELDS) if task.with_context else []  # the task layer appends them last

@@ -46,6 +46,7 @@ TASK_KEYS = (
     "integral_guard",
     "integral_engage_limit",
     "integral_smoothing",
+    "integral_axes",
     "residual_smoothing",
     "feedforward",
 )

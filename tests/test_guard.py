@@ -159,3 +159,22 @@ def test_clipped_actions_are_counted_while_the_guard_holds():
     for _ in range(5):
         *_, info = env.step(np.full(3, 2.0, np.float32))
     assert info["integral_guard_holding"] and info["clipped_actions"] == 5
+
+
+def test_a_shared_gain_is_the_independent_gains_at_the_actions_mean():
+    """``integral_axes="shared"``: one gain for the three axes, from the mean of the clipped entries."""
+    unguarded = {**GUARDED, "integral_guard": False}
+    shared, plain = gym.make("CPRD-v0", **unguarded, integral_axes="shared"), gym.make("CPRD-v0", **unguarded)
+    obs_s, _ = shared.reset(seed=5)
+    obs_p, _ = plain.reset(seed=5)
+    assert obs_s.shape == obs_p.shape
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        action = rng.uniform(-1.3, 1.3, 3)
+        obs_s, reward_s, *_ = shared.unwrapped.step(action)
+        obs_p, reward_p, *_ = plain.unwrapped.step(np.full(3, np.clip(action, -1.0, 1.0).mean()))
+        np.testing.assert_array_equal(obs_s, obs_p)
+        assert reward_s == reward_p
+    assert np.ptp(plain.unwrapped.task.residual[0]) > 0  # the axes' offsets differ: their errors do
+    with pytest.raises(ValueError, match=r"integral_axes must be one of \('independent', 'shared'\)"):
+        gym.make("CPRD-v0", **{**GUARDED, "integral_axes": "one"})

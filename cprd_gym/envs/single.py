@@ -131,9 +131,10 @@ class CPRDEnv(gym.Env):
     setpoint_bound=None, voltage_bound=5.0, residual_smoothing=0.03, cartesian_bound=1.0,
     cartesian_rate=0.3, integral_gain=10.0, integral_map="linear", integral_period=None,
     integral_dead_zone=0.0, integral_base_gain=0.0, integral_guard=False, integral_engage_limit=0.002,
-    integral_smoothing=0.0, reward="tracking", reward_weights=None, privileged=False, feedforward=None,
-    randomize=None, observe="full", render_mode=None)``; see :class:`cprd_gym.task.config.TaskConfig` for their meaning
-    (``feedforward=True`` turns the inner loop into PD + u^o).
+    integral_smoothing=0.0, integral_axes="independent", reward="tracking", reward_weights=None,
+    privileged=False, feedforward=None, randomize=None, observe="full", render_mode=None)``; see
+    :class:`cprd_gym.task.config.TaskConfig` for their meaning (``feedforward=True`` turns the inner loop
+    into PD + u^o).
 
     ``randomize=True`` (or a mapping of :class:`cprd_gym.task.scenarios.Randomization` fields) draws, at
     every reset and from ``np_random``, on top of the scenario's own spreads: carrier mass (+-20 %),
@@ -147,7 +148,8 @@ class CPRDEnv(gym.Env):
       Additions that leave every existing id's default episodes bit-identical (``tests/test_golden.py``):
       ``integral_map``, ``integral_period`` (the integral loop samples the camera faster than the agent
       decides), ``integral_dead_zone``, ``integral_base_gain``, ``integral_guard``
-      (``info["integral_guard_holding"]``), ``integral_engage_limit`` and ``integral_smoothing``
+      (``info["integral_guard_holding"]``), ``integral_engage_limit``, ``integral_smoothing`` and
+      ``integral_axes``
       (2026-12-18; with a filter the observation ends in ``smoothed_action``), the ``errors_sat`` / ``errors_context`` /
       ``errors_context_nosat`` observation sets, the training mixture ``CPRD-Mix-v0`` and the ``-Gain``
       task ids (``cprd_gym.task.formulation``); the failure penalty is charged once. 2026-12-17: the
@@ -175,6 +177,7 @@ class CPRDEnv(gym.Env):
         integral_guard: bool = False,
         integral_engage_limit: float = ENGAGE_LIMIT,
         integral_smoothing: float = 0.0,
+        integral_axes: str = "independent",
         reward: str = "tracking",
         reward_weights: dict[str, float] | None = None,
         privileged: bool = False,

@@ -145,6 +145,7 @@ class TaskBatch:
         guard_args = (num, self.agent_period, config.integral_base_gain, config.integral_engage_limit)
         self.guard = IntegralGuard(*guard_args) if guarded else None
         smoothing = config.integral_smoothing if self.action_mode == "integral" else 0.0
+        self.shared_gain = config.integral_axes == "shared" and self.action_mode == "integral"
         self.smoothing_alpha = self.agent_period / (smoothing + self.agent_period) if smoothing > 0 else None
         self._init_observation(config)
         self._allocate()
@@ -323,9 +324,11 @@ class TaskBatch:
 
     def _step_systems(self, actions: np.ndarray) -> bool:
         """One compiled call for every system; False (nothing changed) when an action is not finite."""
-        filtered = self.smoothing_alpha is not None or self.guard is not None
+        filtered = self.smoothing_alpha is not None or self.guard is not None or self.shared_gain
         if filtered and np.all(np.isfinite(actions)):
             actions = self._counted_clip(actions)  # the kernel sees only what the filter and the guard let through
+            if self.shared_gain:
+                actions = np.repeat(actions.mean(axis=1, keepdims=True), 3, axis=1)
             if self.smoothing_alpha is not None:
                 self.smoothed_action += self.smoothing_alpha * (actions - self.smoothed_action)
                 actions = self.smoothed_action.copy()

@@ -24,6 +24,7 @@ from cprd_gym.task.scenarios import SCENARIOS, Randomization, Scenario
 
 ACTION_MODES = ("cartesian", "integral", "setpoint", "voltage")
 INTEGRAL_MAPS = ("linear", "log")
+INTEGRAL_AXES = ("independent", "shared")
 REWARD_MODES = ("tracking", "pd_relative")
 MAX_AGENT_PERIOD = 1.0  # [s]; also never longer than the episode
 # Context fields, filtered from the camera error over the last CONTEXT_TAU seconds by the task layer
@@ -156,6 +157,9 @@ class TaskConfig:
         ``effort`` and ``rate`` reward terms see the filtered action (as they see the guard's on held
         steps), so the rate term no longer charges the agent's own switching. The other action modes
         ignore it.
+    :param integral_axes: ``"independent"`` (each action entry sets its axis's gain) or ``"shared"``
+        (the mean of the three clipped entries sets one gain for all three axes, as the classical
+        PD(+FF)+I loops have; before the filter and the guard). The other action modes ignore it.
     :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
     :param reward_weights: None (the defaults) or a mapping of :class:`RewardWeights` fields.
     :param privileged: observe the wind force.
@@ -183,6 +187,7 @@ class TaskConfig:
     integral_guard: bool = False
     integral_engage_limit: float = ENGAGE_LIMIT
     integral_smoothing: float = 0.0
+    integral_axes: str = "independent"
     reward: str = "tracking"
     reward_weights: dict[str, float] | None = None
     privileged: bool = False
@@ -224,6 +229,8 @@ class TaskConfig:
         n_sub = _substeps(self.agent_period, scenario)
         if self.integral_map not in INTEGRAL_MAPS:
             raise ValueError(f"integral_map must be one of {INTEGRAL_MAPS}, got {self.integral_map!r}")
+        if self.integral_axes not in INTEGRAL_AXES:
+            raise ValueError(f"integral_axes must be one of {INTEGRAL_AXES}, got {self.integral_axes!r}")
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
         slices = integral_slices(self.integral_period, self.agent_period, n_sub, self.action_mode)
