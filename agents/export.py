@@ -98,10 +98,8 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
 
     kwargs = {"scenario": cprd_gym.ENV_IDS[benchmark_scenario(env_id)], **ctrl.env_kwargs}
     task = task_from_env_kwargs(1, kwargs)
-    if task.with_smoothed_action or task.shared_gain:
-        raise ValueError(
-            "export does not support integral_smoothing > 0 or integral_axes='shared' yet (agents.rig runs neither)"
-        )
+    if task.with_smoothed_action:
+        raise ValueError("export does not support integral_smoothing > 0 yet (agents.rig has no action filter)")
     chosen = OBSERVATION_SETS[task.observe]
     fields = [f for f in OBS_FIELDS if f[0] in chosen] + ([PRIVILEGED_FIELD] if task.privileged else [])
     fields += list(CONTEXT_FIELDS) if task.with_context else []  # the task layer appends them last
@@ -129,6 +127,7 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
             "integral_period": task.integral_period if task.action_mode == "integral" else None,
             "integral_dead_zone": float(task.cfg[CFG["integral_dead_zone"]]),
             "integral_base_gain": float(task.cfg[CFG["integral_base_gain"]]),
+            "integral_axes": "shared" if task.shared_gain else "independent",
             "alpha": task.alpha,
             "integral_guard": task.guard is not None,
             "guard": guard_metadata(float(task.guard.engage_limit)) if task.guard is not None else None,

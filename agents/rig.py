@@ -50,6 +50,8 @@ class RigSpec:
     :param alpha: filter coefficient of ``setpoint`` / ``voltage`` modes (1 = no filter).
     :param integral_dead_zone: the linear map's exact-zero region: k = integral_gain max(a - dz, 0) / (1 - dz).
     :param integral_guard: the model was trained with the env's integral guard: run :class:`Guard`.
+    :param integral_axes: ``"shared"``: one gain for the three axes, from the mean of the clipped action
+        (:meth:`ResidualLoop.step` takes it); ``"independent"``: a gain per axis.
     :param integral_engage_limit: the guard's latch [m] (``action.guard.engage_limit_m``); None: the
         guard's default (models exported before 2026-12-18).
     :param integral_base_gain: > 0: the linear map is k = base (1 + a) for a < 0, base + (integral_gain -
@@ -75,6 +77,7 @@ class RigSpec:
     integral_guard: bool = False
     integral_base_gain: float = 0.0
     integral_engage_limit: float | None = None
+    integral_axes: str = "independent"
 
     @property
     def ramp_period(self) -> float:
@@ -122,6 +125,7 @@ class RigSpec:
             integral_guard=bool(action.get("integral_guard", False)),
             integral_base_gain=float(action.get("integral_base_gain", 0.0)),
             integral_engage_limit=(action.get("guard") or {}).get("engage_limit_m"),
+            integral_axes=str(action.get("integral_axes", "independent")),
         )
 
     @classmethod
@@ -352,6 +356,8 @@ class ResidualLoop:
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(3), -1.0, 1.0)
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite, got {a.tolist()}")
+        if spec.action_mode == "integral" and spec.integral_axes == "shared":
+            a = np.full(3, a.mean())  # as the env: clip, then one gain from the mean (a held loop's is off)
         self.previous = self.residual.copy()
         if spec.action_mode == "cartesian":
             new = np.clip(self.residual + a * spec.cartesian_rate * spec.agent_period / spec.bound, -1.0, 1.0)

@@ -27,6 +27,7 @@ default:
     agent_period: 0.05     # 20 Hz decisions ...
     integral_period: 0.01  # ... of the gain of a loop that samples the camera at 100 Hz (as the classical PD+I)
     integral_guard: true   # held until a bias shows, and while the camera sees sway or the motors saturate
+    integral_axes: shared  # one gain for the three axes, as the classical loops (C13, 2026-12-18)
     feedforward: true      # the base controller is PD + u^o, which is at most PD's error everywhere
     reward: pd_relative    # reward = log(e_base / e) per step (error_scale 0.2 mm): scale-free, so a
     reward_weights:        # 2x worse on a 0.5 mm scenario costs as much as 2x better on a 10 mm one

@@ -22,6 +22,7 @@ default:
     agent_period: 0.05
     integral_period: 0.01
     integral_guard: true
+    integral_axes: shared
     feedforward: true
     reward: pd_relative
     reward_weights:

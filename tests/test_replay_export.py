@@ -415,6 +415,5 @@ def test_rig_loop_integrates_at_the_integral_period():
 
 def test_export_refuses_an_action_filter_the_rig_cannot_run():
     kwargs = {"action_mode": "integral", "observe": "errors_context", "agent_period": 0.05}
-    for extra in ({"integral_smoothing": 0.5}, {"integral_axes": "shared"}):
-        with pytest.raises(ValueError, match="export does not support integral_smoothing > 0 or integral_axes"):
-            export.rig_metadata(Controller("x", PDPolicy(), {**kwargs, **extra}), "CPRD-v0")
+    with pytest.raises(ValueError, match="export does not support integral_smoothing > 0"):
+        export.rig_metadata(Controller("x", PDPolicy(), {**kwargs, "integral_smoothing": 0.5}), "CPRD-v0")

@@ -5,8 +5,8 @@ mode, 10 ms, full observation), on which ``agents.benchmark`` evaluates every co
 arguments that controller declares. The **default training formulation** of ``configs/sac.yaml``
 (``DEFAULT_FORMULATION``: integral action with the gain as the action on top of PD + feedforward, the
 loop sampling the camera every 10 ms under the gain chosen every 50 ms and held by the runtime guard
-where it would hurt (``cprd_gym.task.guard``), the ``errors_context`` observation, reward relative to that
-PD + feedforward) is
+where it would hurt (``cprd_gym.task.guard``), one gain for the three axes (``integral_axes="shared"``,
+since 2026-12-18), the ``errors_context`` observation, reward relative to that PD + feedforward) is
 registered as its own ids: ``CPRD-Mix-v0`` (the training mixture) and, per benchmark scenario,
 ``TASK_IDS`` (``CPRD-Gain-v0``, ``CPRD-Paper1-Gain-v0`` ...). A zero action there is PD + u^o.
 """
@@ -21,6 +21,7 @@ DEFAULT_FORMULATION: dict[str, Any] = {
     "agent_period": 0.05,
     "integral_period": 0.01,
     "integral_guard": True,
+    "integral_axes": "shared",
     "feedforward": True,
     "reward": "pd_relative",
     "reward_weights": {"error_scale": 0.0002},
