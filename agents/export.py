@@ -67,10 +67,10 @@ def policy_module(ctrl: Controller):
     return DeterministicPolicy().eval()
 
 
-def guard_metadata(engage_limit: float | None = None) -> dict[str, Any]:
+def guard_metadata(engage_limit: float) -> dict[str, Any]:
     """The integral guard's rule and constants (:mod:`cprd_gym.task.guard`; :class:`agents.rig.Guard` runs it).
 
-    :param engage_limit: the task's latch (``integral_engage_limit``) [m]; None: the guard's default.
+    :param engage_limit: the task's latch (``integral_engage_limit``) [m].
     """
     from cprd_gym.task import guard
 
@@ -78,7 +78,7 @@ def guard_metadata(engage_limit: float | None = None) -> dict[str, Any]:
         "rule": "action 0 (gain 0) unless engaged (low-passed camera error has exceeded engage_limit since reset), "
         "sway (low-passed RMS of v_camera - J_d(p_camera)^-1 theta_dot, largest axis) <= sway_limit, and "
         "low-passed saturated fraction <= saturation_limit or low-passed camera error > bias_override",
-        "engage_limit_m": guard.ENGAGE_LIMIT if engage_limit is None else engage_limit,
+        "engage_limit_m": engage_limit,
         "bias_tau_s": guard.BIAS_TAU,
         "sway_limit_m_s": guard.SWAY_LIMIT,
         "sway_start_m_s": guard.SWAY_START,

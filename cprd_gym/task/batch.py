@@ -161,7 +161,7 @@ class TaskBatch:
         self._full_dim = OBS_DIM + (PRIVILEGED_FIELD[1] if config.privileged else 0)
         self._all_columns = len(self.obs_columns) == self._full_dim
         self.with_context = any(name in OBSERVATION_SETS[config.observe] for name in CONTEXT_NAMES)
-        self.with_smoothed_action = config.integral_smoothing > 0 and config.action_mode == "integral"
+        self.with_smoothed_action = self.smoothing_alpha is not None
         context_dim = sum(f[1] for f in CONTEXT_FIELDS) if self.with_context else 0
         smoothed_dim = SMOOTHED_ACTION_FIELD[1] if self.with_smoothed_action else 0
         self.obs_dim = len(self.obs_columns) + context_dim + smoothed_dim
