@@ -1,7 +1,7 @@
 """Where the kernel's gap to the C loop is: per substep or per call.
 
 ``python scripts/kernel_call_probe.py [--rounds 3]`` times, in each round and back to back
-(``cprd_gym.experiments.bench.paired_rounds``), the C loop (``../shared/bench/limit.c``, compiled once as
+(``cprd_gym.experiments.c_limit.paired_rounds``), the C loop (``../shared/bench/limit.c``, compiled once as
 ``python -m cprd_gym.bench`` compiles it), the rigid-rope kernel at 100 substeps a call (what the envs
 run at ``agent_period=0.01``), at 10 000 (the substep alone) and at 1; it prints the best and the median
 per-round ratio to the C loop and the fixed cost of one call (best ns at 1 substep a call minus best ns
@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import argparse
 
-from cprd_gym.experiments.bench import kernel_single_ns, paired_rounds
-from cprd_gym.experiments.c_limit import CLoop
+from cprd_gym.experiments.bench import kernel_single_ns
+from cprd_gym.experiments.c_limit import CLoop, paired_rounds
 from cprd_gym.physics.params import CPRDParams
 
 

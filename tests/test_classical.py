@@ -192,3 +192,34 @@ def test_benchmark_cli_rejects_an_unknown_scenario_in_one_line(tmp_path):
     )  # fmt: skip
     assert proc.returncode == 2 and "not a benchmark scenario" in proc.stderr and "Traceback" not in proc.stderr
     assert not (tmp_path / "b").exists()
+
+
+def test_benchmark_seed_sets_are_disjoint_and_chosen_by_flag(tmp_path, monkeypatch):
+    from agents import benchmark
+    from agents.evaluation import EVAL_SEED0, SEED_RANGE, TEST_SEED0, VALIDATION_SEED0
+
+    starts = sorted((VALIDATION_SEED0, EVAL_SEED0, TEST_SEED0))
+    assert all(b - a >= SEED_RANGE for a, b in zip(starts, starts[1:], strict=False))
+    seen = {}
+
+    def fake_run(controllers, episodes, scenarios, out, **kwargs):
+        seen.update(seed0=kwargs["seed0"], header=kwargs["header"])
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "benchmark.md").write_text("report")
+        return None, []
+
+    monkeypatch.setattr(benchmark, "run_benchmark", fake_run)
+    benchmark.main(["--test", "--episodes", "2", "--scenario", "CPRD-v0", "--out", str(tmp_path / "t")])
+    assert seen["seed0"] == TEST_SEED0 and f"test seeds {TEST_SEED0} .. {TEST_SEED0 + 1}" in seen["header"]
+    benchmark.main(["--validation", "--episodes", "1", "--scenario", "CPRD-v0", "--out", str(tmp_path / "v")])
+    assert seen["seed0"] == VALIDATION_SEED0
+
+
+def test_benchmark_cli_refuses_two_seed_sets_and_too_many_episodes_in_one_line(tmp_path):
+    for extra in (["--validation", "--test"], ["--episodes", "1000001"]):
+        proc = subprocess.run(
+            [sys.executable, "-m", "agents.benchmark", *extra, "--out", str(tmp_path / "b")],
+            capture_output=True, text=True, cwd=ROOT, timeout=120,
+        )  # fmt: skip
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+        assert len(proc.stderr.strip().splitlines()[-1]) < 200 and not (tmp_path / "b").exists()

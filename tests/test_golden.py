@@ -25,8 +25,8 @@ def golden_and_now():
     return stored, make_golden.episodes()
 
 
-# On another CPU kind than the golden file's, the kernel's fastmath flags may change last bits (see
-# make_golden.machine: up to 2.4e-9 of an array's largest value, measured for a target without FMA);
+# On another CPU kind than the golden file's, last bits may differ (see make_golden.machine: up to 2.4e-9
+# of an array's largest value, measured for a target without FMA while the kernel took fastmath flags);
 # there every array must agree to this tolerance instead, and the SHA-256 of a full-resolution log,
 # which no tolerance can compare, is left to its thinned log. A behaviour change moves far more.
 OTHER_MACHINE_RTOL = 1e-8

@@ -13,11 +13,11 @@ from __future__ import annotations
 import argparse
 import os
 import time
-from collections.abc import Callable
+from types import ModuleType
 
 import numpy as np
 
-from cprd_gym.experiments.c_limit import CLoop
+from cprd_gym.experiments.c_limit import CLoop, paired_rounds
 from cprd_gym.experiments.env_bench import print_env_bench
 from cprd_gym.physics import kernel as K
 from cprd_gym.physics.disturbances import Disturbance
@@ -26,28 +26,6 @@ from cprd_gym.physics.kinematics import jacobian, motor_angles
 from cprd_gym.physics.params import CPRDParams
 from cprd_gym.physics.simulator import build_system
 from cprd_gym.physics.trajectory import Move, Trajectory, paper_line
-
-
-def paired_rounds(
-    loop: CLoop | None, measures: dict[str, Callable[[], float]], rounds: int
-) -> dict[str, tuple[float, ...]]:
-    """Per name: the best time over ``rounds`` and, with the C loop, the best and the median of the
-    per-round ratio, each round timing C and then every measure back to back. This VM's speed drifts
-    within minutes, so a ratio is only taken between timings of one round."""
-    times: dict[str, list[float]] = {name: [] for name in measures}
-    ratios: dict[str, list[float]] = {name: [] for name in measures}
-    for _ in range(rounds):
-        c_ns = loop.run() if loop is not None else None
-        for name, measure in measures.items():
-            ns = measure()
-            times[name].append(ns)
-            if c_ns:
-                ratios[name].append(ns / c_ns)
-    out = {}
-    for name in measures:
-        best = min(times[name])
-        out[name] = (best, min(ratios[name]), float(np.median(ratios[name]))) if ratios[name] else (best,)
-    return out
 
 
 def _system(params: CPRDParams):
@@ -64,33 +42,39 @@ def _check_ok(state: np.ndarray) -> None:
         raise RuntimeError("benchmark system left the safe state: its timings would be wrong")
 
 
-def kernel_single_ns(params: CPRDParams, substeps_per_call: int = 100, total: int = 2_000_000) -> float:
-    """ns per substep of one fresh system over ``total`` substeps (one timing)."""
+def kernel_single_ns(
+    params: CPRDParams, substeps_per_call: int = 100, total: int = 2_000_000, kernel: ModuleType = K
+) -> float:
+    """ns per substep of one fresh system over ``total`` substeps (one timing); ``kernel`` is the module
+    whose ``advance`` runs (another revision's, for ``scripts/kernel_ab_probe.py``)."""
     s = _system(params)
     z = np.zeros(3)
     log = np.empty((0, K.NLOG))
     args = (s.state, s.plant, s.ctrl, s.traj, s.spec, s.gust, z, z, z)
-    K.advance(*args, 1, s.aux, log, 1)  # compile / warm up
+    kernel.advance(*args, 1, s.aux, log, 1)  # compile / warm up
     calls = max(1, total // substeps_per_call)
     t0 = time.perf_counter()
     for _ in range(calls):
-        K.advance(*args, substeps_per_call, s.aux, log, 1)
+        kernel.advance(*args, substeps_per_call, s.aux, log, 1)
     ns = (time.perf_counter() - t0) / (calls * substeps_per_call) * 1e9
     _check_ok(s.state)
     return ns
 
 
-def kernel_batch_ns(params: CPRDParams, batch: int = 64, substeps_per_call: int = 100, total: int = 2_000_000) -> float:
-    """ns per substep and system of ``batch`` fresh systems over ``total`` substeps in all (one timing)."""
+def kernel_batch_ns(
+    params: CPRDParams, batch: int = 64, substeps_per_call: int = 100, total: int = 2_000_000, kernel: ModuleType = K
+) -> float:
+    """ns per substep and system of ``batch`` fresh systems over ``total`` substeps in all (one timing),
+    through ``kernel.advance_batch``."""
     systems = [_system(params) for _ in range(batch)]
     arrays = [np.stack([getattr(s, a) for s in systems]) for a in ("state", "plant", "ctrl", "traj", "spec", "gust")]
     zero = np.zeros((batch, 3))
     aux = np.zeros((batch, K.NA))
-    K.advance_batch(*arrays, zero, zero, zero, 1, aux)
+    kernel.advance_batch(*arrays, zero, zero, zero, 1, aux)
     calls = max(1, total // (substeps_per_call * batch))
     t0 = time.perf_counter()
     for _ in range(calls):
-        K.advance_batch(*arrays, zero, zero, zero, substeps_per_call, aux)
+        kernel.advance_batch(*arrays, zero, zero, zero, substeps_per_call, aux)
     ns = (time.perf_counter() - t0) / (calls * substeps_per_call * batch) * 1e9
     _check_ok(arrays[0])
     return ns
@@ -159,7 +143,7 @@ def main(argv: list[str] | None = None) -> None:
             "kernel, batch of 64": results["kernel, batch of 64, per system"][1],
         }
     if not args.no_env:
-        ratios |= print_env_bench(c_ns, repeats=r)
+        ratios |= print_env_bench(loop, repeats=r)
     if ratios:
         print(f"\n{'issue 11 target':25s} {'ratio':>7s} {'target':>8s}")
         for name, ratio in ratios.items():

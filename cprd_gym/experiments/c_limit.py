@@ -8,7 +8,10 @@ import re
 import shutil
 import subprocess
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
+
+import numpy as np
 
 
 def find_limit_c() -> Path | None:
@@ -49,3 +52,25 @@ def c_limit_ns(source: Path | None = None, repeats: int = 3) -> float | None:
     """Compile and run the C loop (best of ``repeats``); ns per substep, or None without gcc or source."""
     loop = CLoop.build(source)
     return None if loop is None else min(loop.run() for _ in range(repeats))
+
+
+def paired_rounds(
+    loop: CLoop | None, measures: dict[str, Callable[[], float]], rounds: int
+) -> dict[str, tuple[float, ...]]:
+    """Per name: the best time over ``rounds`` and, with the C loop, the best and the median of the
+    per-round ratio, each round timing C and then every measure back to back. This VM's speed drifts
+    within minutes, so a ratio is only taken between timings of one round."""
+    times: dict[str, list[float]] = {name: [] for name in measures}
+    ratios: dict[str, list[float]] = {name: [] for name in measures}
+    for _ in range(rounds):
+        c_ns = loop.run() if loop is not None else None
+        for name, measure in measures.items():
+            ns = measure()
+            times[name].append(ns)
+            if c_ns:
+                ratios[name].append(ns / c_ns)
+    out = {}
+    for name in measures:
+        best = min(times[name])
+        out[name] = (best, min(ratios[name]), float(np.median(ratios[name]))) if ratios[name] else (best,)
+    return out

@@ -10,7 +10,7 @@ import time
 import gymnasium as gym
 import numpy as np
 
-from cprd_gym.experiments.c_limit import c_limit_ns
+from cprd_gym.experiments.c_limit import CLoop, paired_rounds
 
 
 def single_env_steps_per_second(
@@ -59,27 +59,31 @@ def vector_env_steps_per_second(
     return best
 
 
-def print_env_bench(c_ns: float | None, substeps: int = 100, repeats: int = 3) -> dict[str, float]:
-    """Print the env rates next to the C limit (1e9 / (substeps x C ns per substep) steps/s); returns
-    each rate as a fraction of that limit (empty without the C loop)."""
-    c_rate = 1e9 / (c_ns * substeps) if c_ns else None
-    rows = [
-        ("gymnasium.make('CPRD-v0', agent_period=0.01), steady state", single_env_steps_per_second(
-            with_resets=False, repeats=repeats)),
-        ("same, with resets", single_env_steps_per_second(with_resets=True)),
-        ("native vector env, N = 64, per env-step", vector_env_steps_per_second(repeats=repeats)),
-    ]  # fmt: skip
-    print()
-    if c_rate:
-        print(f"C limit at {substeps} substeps per step: {c_rate:,.0f} steps/s")
-    print(f"{'env':62s} {'steps/s':>10s} {'x C limit':>10s}")
-    for name, rate in rows:
-        ratio = f"{rate / c_rate:10.2f}" if c_rate else "       n/a"
-        print(f"{name:62s} {rate:10,.0f} {ratio}")
-    if not c_rate:
+def print_env_bench(loop: CLoop | None, substeps: int = 100, repeats: int = 3) -> dict[str, float]:
+    """Print the env rates next to the C limit (1e9 / (substeps x C ns per substep) steps/s), each round
+    timing the C loop and then every env figure back to back (:func:`paired_rounds`); returns each
+    steady-state rate as a fraction of that limit, the best round's (empty without the C loop)."""
+    rates = {  # steps/s, as ns per substep of the same work for paired_rounds
+        "gymnasium.make('CPRD-v0', agent_period=0.01), steady state": lambda: single_env_steps_per_second(
+            with_resets=False
+        ),
+        "same, with resets": lambda: single_env_steps_per_second(with_resets=True),
+        "native vector env, N = 64, per env-step": vector_env_steps_per_second,
+    }
+    measures = {name: (lambda rate=rate: 1e9 / (substeps * rate())) for name, rate in rates.items()}
+    results = paired_rounds(loop, measures, repeats)
+    print(f"\nC limit: 1e9 / ({substeps} x the C loop's ns per substep) steps/s, the C loop timed in each round")
+    print(
+        f"{'env':62s} {'steps/s':>10s} {'x C limit':>10s} {'median':>7s}  (fraction within one round, {repeats} rounds)"
+    )
+    for name, (ns, *ratio) in results.items():
+        fraction = f"{1.0 / ratio[0]:10.2f} {1.0 / ratio[1]:7.2f}" if ratio else f"{'n/a':>10s} {'n/a':>7s}"
+        print(f"{name:62s} {1e9 / (substeps * ns):10,.0f} {fraction}")
+    if loop is None:
         return {}
-    return {"single env": rows[0][1] / c_rate, "vector env": rows[2][1] / c_rate}
+    single, vector = results[next(iter(rates))], results["native vector env, N = 64, per env-step"]
+    return {"single env": 1.0 / single[1], "vector env": 1.0 / vector[1]}
 
 
 if __name__ == "__main__":
-    print_env_bench(c_limit_ns())
+    print_env_bench(CLoop.build())

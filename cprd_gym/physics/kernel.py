@@ -4,8 +4,9 @@ Everything a substep needs is passed as flat float64 arrays whose layouts are de
 and read by name everywhere (``PLANT`` / ``P_*`` plant, ``CTRL`` / ``Q_*`` controller model, ``STATE``
 / ``S_*`` state, ``AUX`` / ``A_*`` per-call outputs, ``LOG`` / ``L_*`` log channels, ``SPEC`` / ``W_*``
 disturbance, ``MOVE`` packed trajectory, ``OBS_FIELDS`` / ``O_*`` observation, ``MEM`` / ``M_*`` task
-rows, ``CFG`` / ``C_*`` task configuration). :func:`advance_batch` advances B independent systems by
-``n_sub`` substeps in one call and allocates only a few scratch values per call, never per substep.
+rows, ``CFG`` / ``C_*`` task configuration, ``SCRATCH`` the scratch values of one call).
+:func:`advance_batch` advances B independent systems by ``n_sub`` substeps in one call; their scratch
+values are views of one block allocated once per call (per batch), never per substep.
 
 The plant and the controller hold separate models of the rig: the plant is the truth, the
 controller's reference frame (inverse kinematics, Jacobian, nominal voltage) uses its own anchors,
@@ -38,8 +39,10 @@ import math
 import numpy as np
 from numba import njit
 
-# Flags of the physics functions (no fastmath beyond these: no "fast" or "nnan" / "ninf").
-_FASTMATH = {"contract", "arcp", "nsz", "reassoc"}
+# No function here takes fastmath flags: without "reassoc" / "contract" LLVM keeps the source's order of
+# every sum and product, so the results are the same whatever the memory layout of the scratch values
+# and whatever the CPU kind (until 2026-12-18 the physics took {"contract", "arcp", "nsz", "reassoc"}:
+# no faster, measured, and moving a load or a scratch array changed last bits).
 
 
 def _layout(*names: tuple[str, int]) -> tuple[dict[str, slice | int], int]:
@@ -251,7 +254,7 @@ L_MD, L_MDR, L_FMR = (_start(LOG, k) for k in ("M_d", "M_d_ref", "F_m_ref"))
 NLOG_CONST = NLOG
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _segment(traj, hint, seg):
     """Cache the constants of move ``hint`` in seg (layout ``SEG``)."""
     base = TRAJ_MOVES + hint * SW
@@ -267,7 +270,7 @@ def _segment(traj, hint, seg):
     seg[SG_P0], seg[SG_P0 + 1], seg[SG_P0 + 2] = traj[p0], traj[p0 + 1], traj[p0 + 2]
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _reference(t, traj, hint, seg, out):
     """Trapezoidal reference at t: writes p, p_dot, p_ddot into out (layout ``REF``); returns the segment hint."""
     nseg = int(traj[TRAJ_N_MOVES])
@@ -305,7 +308,7 @@ def _reference(t, traj, hint, seg, out):
     return hint
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _geometry(p0, p1, p2, v0, v1, v2, vec, a0, r0, L, U, J, jd):
     """Lengths, unit vectors, J = diag(1/R) C U and Jdot p_dot at p for velocity v.
 
@@ -337,7 +340,7 @@ def _geometry(p0, p1, p2, v0, v1, v2, vec, a0, r0, L, U, J, jd):
     jd[2] = (U[0, 3] + U[1, 3] + U[2, 3] + U[3, 3]) * i3
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _lengths(p0, p1, p2, v0, v1, v2, vec, a0, L, Ld):
     """Lengths L_j and their rates L_dot_j = u_j . v (all the coupled reference frame needs)."""
     for j in range(4):
@@ -349,7 +352,7 @@ def _lengths(p0, p1, p2, v0, v1, v2, vec, a0, L, Ld):
         Ld[j] = (x * v0 + y * v1 + z * v2) / lj
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _solve3(M, b, x):
     """x = M^-1 b by cofactors (M 3x3, well conditioned in the workspace)."""
     c00 = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
@@ -369,7 +372,7 @@ def _solve3(M, b, x):
     return det
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _rope_force(x, k, v0, v1, v2, state, plant, J, ea, tau):
     """(generalized force, strain) of elastic rope coordinate k spanning the geometric length x."""
     r = plant[P_R + k]
@@ -379,7 +382,7 @@ def _rope_force(x, k, v0, v1, v2, state, plant, J, ea, tau):
     return ea / ell * (stretch + tau * (xd - r * state[S_THETA_DOT + k])), stretch / ell
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, L, U, J, jd, ten, fm, acc, thdd):
     """Elastic ropes: segment tensions, carrier and motor accelerations at the current state.
 
@@ -433,7 +436,7 @@ def _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, L, U, J, jd, te
 # The phases of one 10 kHz substep, in the order :func:`advance` runs them. Each is inlined into
 # advance (numba IR), so splitting the loop costs nothing and changes no arithmetic.
 # --------------------------------------------------------------------------------------------------
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b, acc, unom, mdn):
     """u^o and the nominal load torque of the reference frame (controller's model, no wind)."""
     share_q = ctrl[Q_SHARE]
@@ -459,7 +462,7 @@ def _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b, acc, unom, mdn):
             unom[k] = ctrl[Q_GV + k] * thdd + ctrl[Q_LV + k] * thdr[k] + ctrl[Q_SV + k] * mdn[k]
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _pd_law(i, delay, dt, state, ctrl, ff, umax, thr, thdr, th, thd, unom, du, dth, dth_rate, upd, u, mot_sq):
     """Local PD (2.19) plus the residuals (delayed by ``delay`` substeps), saturated; returns the
     running sum of squared motor errors."""
@@ -484,7 +487,7 @@ def _pd_law(i, delay, dt, state, ctrl, ff, umax, thr, thdr, th, thd, unom, du, d
     return mot_sq
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, inv_sr, mc, g, wind, M, b, acc, md, ten):
     """Rigid ropes: (mc I + J^T diag(Jr/share) J) p_ddot = J^T drive + mc g + W, solved exactly, and the
     segment tensions from the motor balance (2.8), M_d = (u - G_v theta_ddot - L_v theta_dot) / S_v."""
@@ -512,7 +515,7 @@ def _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, inv_sr, mc, g, wi
     ten[3] = b[1] + b[2]
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _elastic_dynamics(
     p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd, md, ten
 ):
@@ -525,7 +528,7 @@ def _elastic_dynamics(
     return n_slack
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _statistics(p0, p1, p2, ref, u, thd, ten, n_slack, plant, inv_rr, umax, sums):
     """This substep added to the per-call statistics ``sums`` (a tuple in ``STAT`` order, kept in
     registers: the sums must stay loop-carried scalars so that the arithmetic is the one recorded)."""
@@ -548,7 +551,7 @@ def _statistics(p0, p1, p2, ref, u, thd, ten, n_slack, plant, inv_rr, umax, sums
     return sat0, sat1, sat2, sq_sum, max_err, min_t, slack, energy
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _log_row(row, t, p0, p1, p2, v0, v1, v2, mc, g, acc, wind, ctrl, ref, Lq, Up, motors, ten):
     """Fill one log row (layout ``LOG``); ``motors`` = (th, thr, thd, thdr, u, unom, upd, md, mdn)."""
     th, thr, thd, thdr, u, unom, upd, md, mdn = motors
@@ -586,7 +589,7 @@ def _log_row(row, t, p0, p1, p2, v0, v1, v2, mc, g, acc, wind, ctrl, ref, Lq, Up
         row[L_TEN + j] = ten[j]
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _integrate(p0, p1, p2, v0, v1, v2, state, plant, elastic, n_inner, h, u, wind, plant_geometry, rope, acc):
     """Semi-implicit Euler over one substep in ``n_inner`` steps of h (elastic ropes re-evaluate their
     forces at each inner state); ``plant_geometry`` = (L, U, J, jd), ``rope`` = (tensions, winch forces,
@@ -609,7 +612,7 @@ def _integrate(p0, p1, p2, v0, v1, v2, state, plant, elastic, n_inner, h, u, win
     return p0, p1, p2, v0, v1, v2
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _check_status(p0, p1, p2, v0, v1, v2, Jp, box, det_min):
     """Status code of the new state (``STATUS_*``): finite, inside the box, off the anchor plane, regular."""
     det_j = (
@@ -636,7 +639,7 @@ def _check_status(p0, p1, p2, v0, v1, v2, Jp, box, det_min):
     return STATUS_OK
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _store_state(state, p0, p1, p2, v0, v1, v2, step, hint, status, dth_rate, du):
     """Write the carrier state back (kept at its last finite value on failure) and what the actuator
     pipeline holds for the next call's first ``delay`` substeps."""
@@ -649,7 +652,7 @@ def _store_state(state, p0, p1, p2, v0, v1, v2, step, hint, status, dth_rate, du
         state[S_DU_PREV + k] = du[k]
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _write_outputs(aux, ref, motors, wind, ten, sums, mot_sq, done, dt, status):
     """Per-call outputs (layout ``AUX``): last-substep values and the statistics over ``n`` substeps
     (``sums`` as returned by _statistics, ``mot_sq`` by _pd_law)."""
@@ -682,7 +685,7 @@ def _write_outputs(aux, ref, motors, wind, ten, sums, mot_sq, done, dt, status):
     aux[A_STATUS] = status
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _add_sines(t, spec, w1, w2, wind):
     """The disturbance's two sines at t (the paper's wind)."""
     sw = math.sin(w1 * t) + math.sin(w2 * t)
@@ -691,7 +694,7 @@ def _add_sines(t, spec, w1, w2, wind):
     wind[2] += spec[W_SINE_AMPLITUDE + 2] * sw
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _add_gusts(t, spec, gust, n_gust, wind):
     """The gust samples at t, interpolated linearly (held at the last one past the end)."""
     kf = t / spec[W_GUST_DT]
@@ -704,7 +707,7 @@ def _add_gusts(t, spec, gust, n_gust, wind):
         wind[k] += gust[kg, k] * (1.0 - fr) + gust[kg + 1, k] * fr
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _coupled_reference_angles(Lq, Ldq, irq0, irq1, irq2, thr, thdr):
     """Coupled frame (Example 1): theta^o = IK(p^o), theta_dot^o = J_d p_dot^o, from the model's lengths."""
     thr[0] = (Lq[1] + Lq[2]) * irq0
@@ -715,7 +718,7 @@ def _coupled_reference_angles(Lq, Ldq, irq0, irq1, irq2, thr, thdr):
     thdr[2] = (Ldq[0] + Ldq[1] + Ldq[2] + Ldq[3]) * irq2
 
 
-@njit(cache=True, inline="always", error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, inline="always", error_model="numpy")
 def _uncoupled_reference_angles(state, Jq, ref, thr, thdr):
     """Uncoupled frame (Example 2): theta_dot^o = J_d(+) p_dot^o, integrated in the state."""
     for k in range(3):
@@ -741,24 +744,131 @@ ADVANCE_ARGS = """Arguments of :func:`advance`:
 """
 
 
-@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
+# Scratch values of one advance call, as views of one block (one allocation per call, or per batch).
+SCRATCH, SCRATCH_WIDTH = _layout(
+    *(("L_plant", 4), ("L_model", 4), ("L_dot_model", 4), ("tensions", 4)),
+    *(("U_plant", 20), ("U_model", 20)),
+    *(("J_plant", 9), ("J_model", 9), ("M", 9)),
+    *(("jd_plant", 3), ("jd_model", 3), ("b", 3), ("acc", 3), ("wind", 3)),
+    *(("ref", REF_WIDTH), ("seg", SEG_WIDTH)),
+    *(("theta_ref", 3), ("theta_dot_ref", 3), ("u_nominal", 3), ("md_nominal", 3), ("md", 3)),
+    *(("u", 3), ("u_pd", 3), ("theta_dot", 3), ("theta", 3)),
+    *(("rope_tensions", 4), ("rope_winch_forces", 3), ("rope_theta_ddot", 3)),
+    *(("reflected_inertia", 3), ("drive", 3), ("inv_sv", 3), ("inv_rr", 3), ("rope", 3)),
+)
+_SCR = {
+    name: (_start(SCRATCH, name), _start(SCRATCH, name) + (f.stop - f.start if isinstance(f, slice) else 1))
+    for name, f in SCRATCH.items()
+}
+(
+    _X_LP,
+    _X_LQ,
+    _X_LDQ,
+    _X_TEN,
+    _X_UP,
+    _X_UQ,
+    _X_JP,
+    _X_JQ,
+    _X_M,
+    _X_JDP,
+    _X_JDQ,
+    _X_B,
+    _X_ACC,
+    _X_WIND,
+    _X_REF,
+    _X_SEG,
+) = (_SCR[k] for k in list(SCRATCH)[:16])
+(
+    _X_THR,
+    _X_THDR,
+    _X_UNOM,
+    _X_MDN,
+    _X_MD,
+    _X_U,
+    _X_UPD,
+    _X_THD,
+    _X_TH,
+    _X_ROPE_T,
+    _X_ROPE_FM,
+    _X_THDD_E,
+    _X_JR,
+    _X_DRIVE,
+    _X_INV_SV,
+    _X_INV_RR,
+    _X_ROPE,
+) = (_SCR[k] for k in list(SCRATCH)[16:])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _scratch_geometry(x):
+    """Views of the geometry and reference part of the scratch block ``x`` (layout ``SCRATCH``)."""
+    return (
+        x[_X_LP[0] : _X_LP[1]],
+        x[_X_LQ[0] : _X_LQ[1]],
+        x[_X_LDQ[0] : _X_LDQ[1]],
+        x[_X_TEN[0] : _X_TEN[1]],
+        x[_X_UP[0] : _X_UP[1]].reshape((4, 5)),
+        x[_X_UQ[0] : _X_UQ[1]].reshape((4, 5)),
+        x[_X_JP[0] : _X_JP[1]].reshape((3, 3)),
+        x[_X_JQ[0] : _X_JQ[1]].reshape((3, 3)),
+        x[_X_M[0] : _X_M[1]].reshape((3, 3)),
+        x[_X_JDP[0] : _X_JDP[1]],
+        x[_X_JDQ[0] : _X_JDQ[1]],
+        x[_X_B[0] : _X_B[1]],
+        x[_X_ACC[0] : _X_ACC[1]],
+        x[_X_WIND[0] : _X_WIND[1]],
+        x[_X_REF[0] : _X_REF[1]],
+        x[_X_SEG[0] : _X_SEG[1]],
+    )
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _scratch_motors(x):
+    """Views of the motor, rope and motor-constant part of the scratch block ``x`` (layout ``SCRATCH``)."""
+    return (
+        x[_X_THR[0] : _X_THR[1]],
+        x[_X_THDR[0] : _X_THDR[1]],
+        x[_X_UNOM[0] : _X_UNOM[1]],
+        x[_X_MDN[0] : _X_MDN[1]],
+        x[_X_MD[0] : _X_MD[1]],
+        x[_X_U[0] : _X_U[1]],
+        x[_X_UPD[0] : _X_UPD[1]],
+        x[_X_THD[0] : _X_THD[1]],
+        x[_X_TH[0] : _X_TH[1]],
+        x[_X_ROPE_T[0] : _X_ROPE_T[1]],
+        x[_X_ROPE_FM[0] : _X_ROPE_FM[1]],
+        x[_X_THDD_E[0] : _X_THDD_E[1]],
+        x[_X_JR[0] : _X_JR[1]],
+        x[_X_DRIVE[0] : _X_DRIVE[1]],
+        x[_X_INV_SV[0] : _X_INV_SV[1]],
+        x[_X_INV_RR[0] : _X_INV_RR[1]],
+        x[_X_ROPE[0] : _X_ROPE[1]],
+    )
+
+
+@njit(cache=True, error_model="numpy")
 def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux, log, log_every):
-    """Advance one system by up to ``n_sub`` substeps (stops early on a failure status); see ``ADVANCE_ARGS``.
+    """Advance one system by up to ``n_sub`` substeps (stops early on a failure status); see ``ADVANCE_ARGS``."""
+    return advance_in(
+        np.empty(SCRATCH_WIDTH), state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux, log, log_every
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux, log, log_every):
+    """:func:`advance` with its scratch values in ``scratch`` (``SCRATCH_WIDTH``, overwritten), so that a
+    batch allocates them once.
 
     The loop runs the phases in order: reference frame, measurement, PD law, wind, rigid or elastic
     dynamics, statistics, log row, integration, status; then the state and the outputs are written.
     """
-    Lp, Lq, Ldq, ten = np.empty(4), np.empty(4), np.empty(4), np.empty(4)
-    Up, Uq, Jp, Jq, M = np.empty((4, 5)), np.empty((4, 5)), np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
-    jdp, jdq, b, acc, wind = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    ref, seg = np.empty(REF_WIDTH), np.empty(SEG_WIDTH)
-    thr, thdr, unom, mdn, md = np.empty(3), np.empty(3), np.zeros(3), np.zeros(3), np.zeros(3)
-    u, upd, thd, th = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    rope_t, rope_fm, thdd_e = np.zeros(4), np.zeros(3), np.zeros(3)  # elastic ropes: tensions, winch forces, thdd
+    scratch[:] = 0.0
+    Lp, Lq, Ldq, ten, Up, Uq, Jp, Jq, M, jdp, jdq, b, acc, wind, ref, seg = _scratch_geometry(scratch)
+    thr, thdr, unom, mdn, md, u, upd, thd, th, rope_t, rope_fm, thdd_e, jr, drive, inv_sv, inv_rr, rope = (
+        _scratch_motors(scratch)
+    )
     elastic, delay = plant[P_ELASTIC] > 0.5, int(plant[P_DELAY])
     n_inner = int(plant[P_N_INNER]) if elastic else 1
-    # Loop invariants are read into scalars before the loop, as when the golden episodes were recorded:
-    # under "reassoc" LLVM orders a sum by where its operands come from, so moving a load changes bits.
     dt, mc, share, g, umax = plant[P_DT], plant[P_MC], plant[P_SHARE], plant[P_G], plant[P_UMAX]
     coupled, ff = ctrl[Q_COUPLED] > 0.5, ctrl[Q_FEEDFORWARD] > 0.5
     n_log = log.shape[0]
@@ -769,8 +879,7 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
     margin, z_min = plant[P_MARGIN], plant[P_Z_MIN]
     irq0, irq1, irq2 = 1.0 / ctrl[Q_R], 1.0 / ctrl[Q_R + 1], 1.0 / ctrl[Q_R + 2]
     ir0, ir1, ir2 = 1.0 / plant[P_R], 1.0 / plant[P_R + 1], 1.0 / plant[P_R + 2]
-    jr, drive, inv_sv, inv_rr, rope = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    for k in range(3):  # motor constants; inlined by hand: as a function its divisions round differently
+    for k in range(3):  # motor constants
         jr[k] = plant[P_GV + k] / plant[P_SV + k] / share  # reflected rotor inertia / share
         drive[k] = 1.0 / (share * plant[P_SV + k])
         inv_sv[k] = 1.0 / plant[P_SV + k]
@@ -844,12 +953,13 @@ def advance(state, plant, ctrl, traj, spec, gust, du, dth, dth_rate, n_sub, aux,
     return done
 
 
-@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, error_model="numpy")
 def advance_batch(states, plants, ctrls, trajs, specs, gusts, du, dth, dth_rate, n_sub, aux):
     """Advance B independent systems (row b of every array) by ``n_sub`` substeps each."""
-    empty_log = np.empty((0, NLOG_CONST))
+    empty_log, scratch = np.empty((0, NLOG_CONST)), np.empty(SCRATCH_WIDTH)
     for b in range(states.shape[0]):
-        advance(
+        advance_in(
+            scratch,
             states[b],
             plants[b],
             ctrls[b],
@@ -866,7 +976,7 @@ def advance_batch(states, plants, ctrls, trajs, specs, gusts, du, dth, dth_rate,
         )
 
 
-@njit(cache=True, error_model="numpy", fastmath=_FASTMATH)
+@njit(cache=True, error_model="numpy")
 def ar1_filter(noise, a, x0):
     """x[0] = x0, x[k] = a x[k-1] + noise[k]: the Gauss-Markov recursion, compiled."""
     x = np.empty_like(noise)
@@ -1196,10 +1306,11 @@ def _sliced_substeps(actions, mem, gusts, slice_noise, cfg, steps):
 @njit(cache=True, inline="always", error_model="numpy")
 def _physics_substeps(mem, gusts, n_sub):
     """Every row (systems and their PD-only shadows) through ``n_sub`` kernel substeps."""
-    empty_log = np.empty((0, NLOG_CONST))
+    empty_log, scratch = np.empty((0, NLOG_CONST)), np.empty(SCRATCH_WIDTH)
     for b in range(mem.shape[0]):
         row = mem[b]
-        advance(
+        advance_in(
+            scratch,
             row[M_S0:M_S1],
             row[M_P0:M_P1],
             row[M_Q0:M_Q1],

@@ -392,8 +392,8 @@ class TaskBatch:
         a = np.array(action, dtype=np.float64).reshape(1, 3)
         if not self._step_systems(a):
             raise ValueError(f"action must be finite (no NaN or inf), got {np.asarray(action).tolist()!r}")
-        terminated = bool(self.mem[0, K.M_STATUS] != K.STATUS_OK)
-        return float(self.reward[0]), terminated, (not terminated) and int(self.steps[0]) >= self.max_steps
+        terminated = self.mem.item(0, K.M_STATUS) != K.STATUS_OK
+        return self.reward.item(0), terminated, (not terminated) and self.steps.item(0) >= self.max_steps
 
     @property
     def obs(self) -> np.ndarray:
@@ -413,7 +413,7 @@ class TaskBatch:
         return self.states[: self.num, S_STATUS].astype(np.int64)
 
     def reward_terms(self, i: int) -> dict[str, float]:
-        return dict(zip(TERM_NAMES, self.terms[i].tolist(), strict=True))
+        return dict(zip(TERM_NAMES, self.terms[i].tolist(), strict=False))  # one column per name by construction
 
     def info_arrays(self) -> dict[str, np.ndarray]:
         """Per-system info (leading axis = system): positions (m), angles (rad), voltages (V), time (s)."""
@@ -448,8 +448,8 @@ class TaskBatch:
         """Info of system i as plain values (the single env's info dict; the single env's hot path)."""
         ax = self.aux[i].copy()
         st = self.states[i]
-        vals = ax.tolist()
         saturation = ax[_AUX_SAT]
+        slack = ax.item(K.A_SLACK)  # .item: a Python float, cheaper here than tolist() of the whole row
         info = {
             "t": st[S_STEP] * self._dt,
             "p": st[_STATE_P].copy(),
@@ -459,15 +459,15 @@ class TaskBatch:
             "u": ax[_AUX_U],
             "saturation_fraction": saturation,
             "saturated": saturation.astype(bool),  # a fraction >= 0: nonzero is saturated (cheaper than > 0)
-            "tracking_error": math.sqrt(vals[K.A_MSE]),
-            "max_error": vals[K.A_MAXE],
-            "motor_error": math.sqrt(vals[K.A_MMSE]),
-            "energy": vals[K.A_EN],
-            "slack": vals[K.A_SLACK] > 0,
-            "slack_fraction": vals[K.A_SLACK],
-            "min_tension": vals[K.A_MINT],
-            "clipped_actions": int(self.clipped[i]),
-            "termination_reason": K.STATUS_NAMES.get(int(vals[K.A_STATUS]), ""),
+            "tracking_error": math.sqrt(ax.item(K.A_MSE)),
+            "max_error": ax.item(K.A_MAXE),
+            "motor_error": math.sqrt(ax.item(K.A_MMSE)),
+            "energy": ax.item(K.A_EN),
+            "slack": slack > 0,
+            "slack_fraction": slack,
+            "min_tension": ax.item(K.A_MINT),
+            "clipped_actions": self.clipped.item(i),
+            "termination_reason": K.STATUS_NAMES.get(int(ax.item(K.A_STATUS)), ""),
         }
         if self.guard is not None:
             info["integral_guard_holding"] = bool(self.guard.holding[i])

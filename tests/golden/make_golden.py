@@ -210,12 +210,13 @@ def digest(array: np.ndarray) -> np.uint64:
 
 def machine() -> str:
     """The CPU kind numba compiles for: its name and vector features (``NUMBA_CPU_NAME`` /
-    ``NUMBA_CPU_FEATURES`` when set, else the host's). The kernel's fastmath flags (``contract``,
-    ``reassoc``: see ``cprd_gym.physics.kernel``) let LLVM fuse and reorder for the target, so the last
-    bits of some figures depend on it. Measured on 2026-12-17: the file of 2026-12-16 and this znver3
-    AVX2 machine differed in 86 of 5187 arrays (CPRD-v0's setpoint mode and the elastic-rope
-    statistics; positions agreed) by at most 5e-16 of an array's largest value where both were stored
-    whole; compiled for ``NUMBA_CPU_NAME=generic`` (no FMA), 1383 arrays differed, by at most 2.4e-9."""
+    ``NUMBA_CPU_FEATURES`` when set, else the host's). Until 2026-12-18 the kernel took the fastmath
+    flags ``contract`` and ``reassoc``, which let LLVM fuse and reorder for the target, so the last bits
+    of some figures depended on it (2026-12-17: this znver3 AVX2 machine and the file of 2026-12-16
+    differed in 86 of 5187 arrays by at most 5e-16 of an array's largest value; compiled for
+    ``NUMBA_CPU_NAME=generic``, no FMA, 1383 arrays by at most 2.4e-9). Without them the arithmetic
+    follows the source on every target; the name is still recorded, and another kind is still
+    compared to a tolerance (the math library's transcendentals may differ)."""
     import llvmlite.binding as llvm
     import numba
 

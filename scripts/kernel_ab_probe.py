@@ -1,0 +1,77 @@
+"""The kernel of another git revision against the working tree's, timed in the same rounds.
+
+``python scripts/kernel_ab_probe.py --against REV [--rounds 5]`` loads ``cprd_gym/physics/kernel.py`` as it
+was at ``REV`` (the file imports nothing from the package, so it loads alone; its numba cache goes to a
+temporary folder) beside the current one, and times, in each round and back to back
+(``cprd_gym.experiments.c_limit.paired_rounds``), the C loop and the rigid-rope figures of ``python -m
+cprd_gym.bench`` (one system at 100 substeps a call, a batch of 64) for both kernels. This VM's speed
+drifts by up to 2x within minutes, so a speed-up shows only as a ratio within a round: it prints the
+per-round ratio of the two kernels (timed about 0.1 s apart) and its median. The packed layouts of
+both revisions must agree (the probe checks their widths). README: "Speed".
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import statistics
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from cprd_gym.experiments.bench import kernel_batch_ns, kernel_single_ns
+from cprd_gym.experiments.c_limit import CLoop, paired_rounds
+from cprd_gym.physics import kernel as current
+from cprd_gym.physics.params import CPRDParams
+
+ROOT = Path(__file__).resolve().parents[1]
+WIDTHS = ("NS", "NP", "NQ", "NA", "NLOG", "TRAJ_WIDTH", "SPEC_WIDTH")
+
+
+def load_kernel(rev: str, folder: Path):
+    command = ["git", "-C", str(ROOT), "show", f"{rev}:cprd_gym/physics/kernel.py"]
+    source = subprocess.run(command, check=True, capture_output=True, text=True).stdout
+    path = folder / "kernel_at_rev.py"
+    path.write_text(source)
+    spec = importlib.util.spec_from_file_location("kernel_at_rev", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["kernel_at_rev"] = module
+    spec.loader.exec_module(module)
+    differ = [w for w in WIDTHS if getattr(module, w) != getattr(current, w)]
+    if differ:
+        raise SystemExit(f"kernel_ab_probe: error: the packed layouts differ at {rev} ({', '.join(differ)})")
+    return module
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--against", required=True, help="git revision of the other kernel (e.g. HEAD~1)")
+    parser.add_argument("--rounds", type=int, default=5, choices=range(1, 21), metavar="N (1-20)")
+    args = parser.parse_args(argv)
+    loop = CLoop.build()
+    if loop is None:
+        parser.exit(2, f"{parser.prog}: error: no C loop (gcc or ../shared/bench/limit.c missing)\n")
+    params = CPRDParams(u_max=48.0)  # as python -m cprd_gym.bench
+    with tempfile.TemporaryDirectory() as folder:
+        other = load_kernel(args.against, Path(folder))
+        measures = {}
+        for name, kernel in ((args.against, other), ("working tree", current)):
+            measures[f"{name}: 1 system"] = lambda k=kernel: kernel_single_ns(params, total=400_000, kernel=k)
+            measures[f"{name}: batch of 64"] = lambda k=kernel: kernel_batch_ns(params, total=400_000, kernel=k)
+        rounds = [paired_rounds(loop, measures, 1) for _ in range(args.rounds)]
+    print(f"{'kernel':40s} {'ns/substep':>11s} {'x C best':>9s} {'x C median':>11s}  ({args.rounds} rounds)")
+    for name in measures:
+        ns = min(r[name][0] for r in rounds)
+        ratios = [r[name][1] for r in rounds]
+        print(f"{name:40s} {ns:11.1f} {min(ratios):9.2f} {statistics.median(ratios):11.2f}")
+    for figure in ("1 system", "batch of 64"):  # timed ~0.1 s apart in each round: little drift between them
+        speedup = [r[f"working tree: {figure}"][0] / r[f"{args.against}: {figure}"][0] for r in rounds]
+        print(
+            f"working tree / {args.against}, {figure}: median {statistics.median(speedup):.3f} "
+            f"(rounds: {', '.join(f'{x:.3f}' for x in speedup)})"
+        )
+
+
+if __name__ == "__main__":
+    main()
