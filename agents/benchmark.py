@@ -26,6 +26,8 @@ from pathlib import Path
 from .evaluation import (
     EVAL_SEED0,
     SCENARIO_IDS,
+    SEED_RANGE,
+    TEST_SEED0,
     VALIDATION_SEED0,
     Controller,
     default_controllers,
@@ -77,11 +79,18 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--scenario", action="append", default=None, help=f"subset of {list(SCENARIO_IDS)}")
     parser.add_argument("--out", type=Path, default=Path("out/benchmark"), help="output folder")
     parser.add_argument("--no-plots", action="store_true")
-    parser.add_argument(
+    seed_sets = parser.add_mutually_exclusive_group()
+    seed_sets.add_argument(
         "--validation",
         action="store_true",
         help=f"evaluate on the validation seeds {VALIDATION_SEED0} + i (to choose between candidates) instead of "
         f"the evaluation seeds {EVAL_SEED0} + i (headline figures)",
+    )
+    seed_sets.add_argument(
+        "--test",
+        action="store_true",
+        help=f"evaluate on the test seeds {TEST_SEED0} + i: once per adopted default, after its choice, to "
+        "confirm figures whose choice was made on the evaluation seeds",
     )
     parser.add_argument(
         "--no-randomization", action="store_true", help="skip the second pass with the env's domain randomisation"
@@ -91,13 +100,14 @@ def main(argv: list[str] | None = None) -> None:
     def fail(message: str):  # one line, exit 2, before anything is evaluated
         parser.exit(2, f"{parser.prog}: error: {message}\n")
 
-    if args.episodes < 1:
-        fail("--episodes must be >= 1")
+    if not 1 <= args.episodes <= SEED_RANGE:
+        fail(f"--episodes must be in [1, {SEED_RANGE}] (more would run into the next seed set), got {args.episodes}")
     existing = next(p for p in (args.out, *args.out.parents) if p.exists())
     if not existing.is_dir():
         fail(f"--out {args.out}: {existing} is a file; give a folder (checked before anything is evaluated)")
     scenarios = tuple(args.scenario or SCENARIO_IDS)
-    seed0 = VALIDATION_SEED0 if args.validation else EVAL_SEED0
+    seed_set = "validation" if args.validation else "test" if args.test else "evaluation"
+    seed0 = {"validation": VALIDATION_SEED0, "test": TEST_SEED0, "evaluation": EVAL_SEED0}[seed_set]
     try:
         unknown = [s for s in scenarios if s not in SCENARIO_IDS]
         if unknown:
@@ -109,7 +119,7 @@ def main(argv: list[str] | None = None) -> None:
             "# Benchmark: learned vs classical control\n\n"
             f"Command: `{command}`; "
             f"{time.strftime('%Y-%m-%d %H:%M %Z')}; {os.cpu_count()} CPU cores, torch threads "
-            f"{_torch_threads()}; {'validation' if args.validation else 'evaluation'} seeds {seed0} .. "
+            f"{_torch_threads()}; {seed_set} seeds {seed0} .. "
             f"{seed0 + args.episodes - 1}.\n"
         )
         _, rows = run_benchmark(

@@ -30,6 +30,11 @@ from .report import RANDOMIZED_SUFFIX
 # and the benchmark moved to a fresh range, on which no choice is made.
 EVAL_SEED0 = 3_000_000
 VALIDATION_SEED0 = 1_000_000
+# Seeds no figure had been computed on before 2026-12-18 (--test): the C13 default had been chosen among
+# candidates benchmarked on the evaluation seeds, so its figures were confirmed once on these. Use them
+# once per adopted default, after the choice, never to choose.
+TEST_SEED0 = 4_000_000
+SEED_RANGE = 1_000_000  # each seed set's width: more episodes would run into the next set
 SCENARIO_IDS = tuple(cprd_gym.ENV_IDS)
 
 
