@@ -1,16 +1,19 @@
 """Where a single env step's time goes, part by part (``gymnasium.make("CPRD-v0", agent_period=0.01)``).
 
-``python scripts/env_step_profile.py [--calls 5000]`` times, best of 5 rounds of ``--calls`` calls each,
-the whole step through Gymnasium's default wrappers, the unwrapped ``CPRDEnv.step``, the task's
-``step_one`` (the compiled task step and its Python call), and the parts ``CPRDEnv.step`` adds: the
-info dict, the reward-term dict and the float32 observation. The episode is kept running (its step
-counter is reset after each step, as ``python -m cprd_gym.bench`` does for its steady-state figure).
-README: "Speed".
+``python scripts/env_step_profile.py [--calls 1000] [--rounds 30]`` times, in each round and one after
+another, ``--calls`` calls of: the whole step through Gymnasium's default wrappers, the unwrapped
+``CPRDEnv.step``, the task's ``step_one`` (the compiled task step and its Python call), and the parts
+``CPRDEnv.step`` adds (the info dict, the reward-term dict, the float32 observation), each with the
+step counter reset after every call (as ``python -m cprd_gym.bench`` does for its steady state), and an
+empty call (the loop's own cost, included in every figure). It prints each part's median and least
+time over the rounds and the per-round difference of the step and ``step_one``: this VM's speed drifts
+within minutes, so parts timed seconds apart are only comparable within a round. README: "Speed".
 """
 
 from __future__ import annotations
 
 import argparse
+import statistics
 import time
 
 import gymnasium as gym
@@ -19,43 +22,41 @@ import numpy as np
 import cprd_gym  # noqa: F401 - registers the env ids
 
 
-def best_us(fn, calls: int, rounds: int = 5) -> float:
-    times = []
-    for _ in range(rounds):
-        t0 = time.perf_counter()
-        for _ in range(calls):
-            fn()
-        times.append((time.perf_counter() - t0) / calls * 1e6)
-    return min(times)
-
-
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--calls", type=int, default=5000, choices=range(100, 100_001), metavar="N (100-100000)")
+    parser.add_argument("--calls", type=int, default=1000, choices=range(100, 100_001), metavar="N (100-100000)")
+    parser.add_argument("--rounds", type=int, default=30, choices=range(1, 201), metavar="N (1-200)")
     args = parser.parse_args(argv)
     env = gym.make("CPRD-v0", agent_period=0.01)
     env.reset(seed=0)
     unwrapped, action = env.unwrapped, np.zeros(3, np.float32)
     task = unwrapped.task
-
-    def keep_running(step):
-        def run():
-            step(action)
-            task.steps[:] = 0
-
-        return run
-
     parts = {
-        "env.step (default wrappers)": keep_running(env.step),
-        "CPRDEnv.step (unwrapped)": keep_running(unwrapped.step),
-        "task.step_one (compiled task step + its Python)": keep_running(task.step_one),
+        "env.step (default wrappers)": lambda: env.step(action),
+        "CPRDEnv.step (unwrapped)": lambda: unwrapped.step(action),
+        "task.step_one (compiled task step + its Python)": lambda: task.step_one(action),
         "task.info_one (the info dict)": lambda: task.info_one(0),
         "task.reward_terms (info['reward_terms'])": lambda: task.reward_terms(0),
         "observation as float32": lambda: task.obs[0].astype(np.float32),
-        "resetting the step counter (in the first three)": lambda: task.steps.__setitem__(slice(None), 0),
+        "empty call (the loop itself)": lambda: None,
     }
-    for name, fn in parts.items():
-        print(f"{name:50s} {best_us(fn, args.calls):6.2f} us", flush=True)
+
+    def timed(fn) -> float:
+        t0 = time.perf_counter()
+        for _ in range(args.calls):
+            fn()
+            task.steps[:] = 0  # keep stepping the same episode
+        return (time.perf_counter() - t0) / args.calls * 1e6
+
+    times: dict[str, list[float]] = {name: [] for name in parts}
+    for _ in range(args.rounds):
+        for name, fn in parts.items():
+            times[name].append(timed(fn))
+    for name, values in times.items():
+        print(f"{name:50s} median {statistics.median(values):6.2f} us  least {min(values):6.2f} us")
+    names = list(parts)
+    python = [w - s for w, s in zip(times[names[0]], times[names[2]], strict=True)]
+    print(f"{'env.step - step_one, per round':50s} median {statistics.median(python):6.2f} us")
 
 
 if __name__ == "__main__":

@@ -122,7 +122,7 @@ def main(argv: list[str] | None = None) -> None:
     }
     results = paired_rounds(loop, measures, r)
     numpy_ns = numpy_loop_ns(params)
-    c_ns = loop.run() if loop is not None else None  # for the numpy loop and the env figures, timed next
+    c_ns = loop.run() if loop is not None else None  # for the numpy loop (env figures pair their own)
     print(
         f"C limit (gcc -O2 -march=native): {c_ns:.1f} ns/substep"
         if c_ns
