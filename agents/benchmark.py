@@ -79,14 +79,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--scenario", action="append", default=None, help=f"subset of {list(SCENARIO_IDS)}")
     parser.add_argument("--out", type=Path, default=Path("out/benchmark"), help="output folder")
     parser.add_argument("--no-plots", action="store_true")
-    seed_sets = parser.add_mutually_exclusive_group()
-    seed_sets.add_argument(
+    parser.add_argument(
         "--validation",
         action="store_true",
         help=f"evaluate on the validation seeds {VALIDATION_SEED0} + i (to choose between candidates) instead of "
         f"the evaluation seeds {EVAL_SEED0} + i (headline figures)",
     )
-    seed_sets.add_argument(
+    parser.add_argument(
         "--test",
         action="store_true",
         help=f"evaluate on the test seeds {TEST_SEED0} + i: once per adopted default, after its choice, to "
@@ -100,8 +99,10 @@ def main(argv: list[str] | None = None) -> None:
     def fail(message: str):  # one line, exit 2, before anything is evaluated
         parser.exit(2, f"{parser.prog}: error: {message}\n")
 
+    if args.validation and args.test:
+        fail("--validation and --test name two seed sets; give at most one")
     if not 1 <= args.episodes <= SEED_RANGE:
-        fail(f"--episodes must be in [1, {SEED_RANGE}] (more would run into the next seed set), got {args.episodes}")
+        fail(f"--episodes must be in [1, {SEED_RANGE}] (each seed set is {SEED_RANGE} wide), got {args.episodes}")
     existing = next(p for p in (args.out, *args.out.parents) if p.exists())
     if not existing.is_dir():
         fail(f"--out {args.out}: {existing} is a file; give a folder (checked before anything is evaluated)")

@@ -6,7 +6,7 @@ temporary folder) beside the current one, and times, in each round and back to b
 (``cprd_gym.experiments.c_limit.paired_rounds``), the C loop and the rigid-rope figures of ``python -m
 cprd_gym.bench`` (one system at 100 substeps a call, a batch of 64) for both kernels. This VM's speed
 drifts by up to 2x within minutes, so a speed-up shows only as a ratio within a round: it prints the
-per-round ratio of the two kernels (timed about 0.1 s apart) and its median. The packed layouts of
+per-round ratio of the two kernels (timed about 0.1 s apart, in turn first) and its median. The packed layouts of
 both revisions must agree (the probe checks their widths). README: "Speed".
 """
 
@@ -59,7 +59,8 @@ def main(argv: list[str] | None = None) -> None:
         for name, kernel in ((args.against, other), ("working tree", current)):
             measures[f"{name}: 1 system"] = lambda k=kernel: kernel_single_ns(params, total=400_000, kernel=k)
             measures[f"{name}: batch of 64"] = lambda k=kernel: kernel_batch_ns(params, total=400_000, kernel=k)
-        rounds = [paired_rounds(loop, measures, 1) for _ in range(args.rounds)]
+        reverse = dict(reversed(measures.items()))  # odd rounds time the working tree first: drift cancels
+        rounds = [paired_rounds(loop, reverse if r % 2 else measures, 1) for r in range(args.rounds)]
     print(f"{'kernel':40s} {'ns/substep':>11s} {'x C best':>9s} {'x C median':>11s}  ({args.rounds} rounds)")
     for name in measures:
         ns = min(r[name][0] for r in rounds)

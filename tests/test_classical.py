@@ -216,10 +216,11 @@ def test_benchmark_seed_sets_are_disjoint_and_chosen_by_flag(tmp_path, monkeypat
 
 
 def test_benchmark_cli_refuses_two_seed_sets_and_too_many_episodes_in_one_line(tmp_path):
-    for extra in (["--validation", "--test"], ["--episodes", "1000001"]):
+    cases = {"two seed sets": ["--validation", "--test"], "--episodes must be in": ["--episodes", "1000001"]}
+    for message, extra in cases.items():
         proc = subprocess.run(
             [sys.executable, "-m", "agents.benchmark", *extra, "--out", str(tmp_path / "b")],
             capture_output=True, text=True, cwd=ROOT, timeout=120,
         )  # fmt: skip
-        assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
-        assert len(proc.stderr.strip().splitlines()[-1]) < 200 and not (tmp_path / "b").exists()
+        assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
+        assert message in proc.stderr and not (tmp_path / "b").exists()

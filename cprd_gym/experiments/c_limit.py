@@ -48,12 +48,6 @@ class CLoop:
         return float(match.group(1))
 
 
-def c_limit_ns(source: Path | None = None, repeats: int = 3) -> float | None:
-    """Compile and run the C loop (best of ``repeats``); ns per substep, or None without gcc or source."""
-    loop = CLoop.build(source)
-    return None if loop is None else min(loop.run() for _ in range(repeats))
-
-
 def paired_rounds(
     loop: CLoop | None, measures: dict[str, Callable[[], float]], rounds: int
 ) -> dict[str, tuple[float, ...]]:

@@ -38,7 +38,9 @@ def _single_env_rate(env_id: str, steps: int, with_resets: bool) -> float:
             else:
                 env.unwrapped.task.steps[:] = 0  # keep stepping the same episode (steady-state rate)
             resets += 1
-    return steps / (time.perf_counter() - t0)
+    rate = steps / (time.perf_counter() - t0)
+    env.close()
+    return rate
 
 
 def vector_env_steps_per_second(
@@ -56,6 +58,7 @@ def vector_env_steps_per_second(
         for _ in range(steps):
             venv.step(actions)
         best = max(best, steps * num_envs / (time.perf_counter() - t0))
+    venv.close()
     return best
 
 

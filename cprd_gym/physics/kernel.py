@@ -40,9 +40,10 @@ import numpy as np
 from numba import njit
 
 # No function here takes fastmath flags: without "reassoc" / "contract" LLVM keeps the source's order of
-# every sum and product, so the results are the same whatever the memory layout of the scratch values
-# and whatever the CPU kind (until 2026-12-18 the physics took {"contract", "arcp", "nsz", "reassoc"}:
-# no faster, measured, and moving a load or a scratch array changed last bits).
+# every sum and product, so the results do not depend on the memory layout of the scratch values nor on
+# fused multiply-adds of the CPU kind (the math library's sin / exp may still differ between machines).
+# Until 2026-12-18 the physics took {"contract", "arcp", "nsz", "reassoc"}: no faster, measured, and
+# moving a load or a scratch array changed last bits.
 
 
 def _layout(*names: tuple[str, int]) -> tuple[dict[str, slice | int], int]:
@@ -862,6 +863,8 @@ def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate,
     The loop runs the phases in order: reference frame, measurement, PD law, wind, rigid or elastic
     dynamics, statistics, log row, integration, status; then the state and the outputs are written.
     """
+    if scratch.shape[0] < SCRATCH_WIDTH:
+        raise ValueError("advance_in: scratch must hold SCRATCH_WIDTH values")
     scratch[:] = 0.0
     Lp, Lq, Ldq, ten, Up, Uq, Jp, Jq, M, jdp, jdq, b, acc, wind, ref, seg = _scratch_geometry(scratch)
     thr, thdr, unom, mdn, md, u, upd, thd, th, rope_t, rope_fm, thdd_e, jr, drive, inv_sv, inv_rr, rope = (

@@ -413,7 +413,7 @@ class TaskBatch:
         return self.states[: self.num, S_STATUS].astype(np.int64)
 
     def reward_terms(self, i: int) -> dict[str, float]:
-        return dict(zip(TERM_NAMES, self.terms[i].tolist(), strict=False))  # one column per name by construction
+        return dict(zip(TERM_NAMES, self.terms[i].tolist(), strict=True))
 
     def info_arrays(self) -> dict[str, np.ndarray]:
         """Per-system info (leading axis = system): positions (m), angles (rad), voltages (V), time (s)."""
