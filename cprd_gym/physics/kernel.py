@@ -761,43 +761,19 @@ _SCR = {
     name: (_start(SCRATCH, name), _start(SCRATCH, name) + (f.stop - f.start if isinstance(f, slice) else 1))
     for name, f in SCRATCH.items()
 }
-(
-    _X_LP,
-    _X_LQ,
-    _X_LDQ,
-    _X_TEN,
-    _X_UP,
-    _X_UQ,
-    _X_JP,
-    _X_JQ,
-    _X_M,
-    _X_JDP,
-    _X_JDQ,
-    _X_B,
-    _X_ACC,
-    _X_WIND,
-    _X_REF,
-    _X_SEG,
-) = (_SCR[k] for k in list(SCRATCH)[:16])
-(
-    _X_THR,
-    _X_THDR,
-    _X_UNOM,
-    _X_MDN,
-    _X_MD,
-    _X_U,
-    _X_UPD,
-    _X_THD,
-    _X_TH,
-    _X_ROPE_T,
-    _X_ROPE_FM,
-    _X_THDD_E,
-    _X_JR,
-    _X_DRIVE,
-    _X_INV_SV,
-    _X_INV_RR,
-    _X_ROPE,
-) = (_SCR[k] for k in list(SCRATCH)[16:])
+_X_LP, _X_LQ, _X_LDQ, _X_TEN, _X_UP, _X_UQ, _X_JP, _X_JQ, _X_M = (
+    _SCR[k] for k in ("L_plant", "L_model", "L_dot_model", "tensions", "U_plant", "U_model", "J_plant", "J_model", "M")
+)
+_X_JDP, _X_JDQ, _X_B, _X_ACC, _X_WIND, _X_REF, _X_SEG = (
+    _SCR[k] for k in ("jd_plant", "jd_model", "b", "acc", "wind", "ref", "seg")
+)
+_X_THR, _X_THDR, _X_UNOM, _X_MDN, _X_MD, _X_U, _X_UPD, _X_THD, _X_TH = (
+    _SCR[k] for k in ("theta_ref", "theta_dot_ref", "u_nominal", "md_nominal", "md", "u", "u_pd", "theta_dot", "theta")
+)
+_X_ROPE_T, _X_ROPE_FM, _X_THDD_E = (_SCR[k] for k in ("rope_tensions", "rope_winch_forces", "rope_theta_ddot"))
+_X_JR, _X_DRIVE, _X_INV_SV, _X_INV_RR, _X_ROPE = (
+    _SCR[k] for k in ("reflected_inertia", "drive", "inv_sv", "inv_rr", "rope")
+)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
