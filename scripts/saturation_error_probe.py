@@ -21,13 +21,17 @@ import numpy as np
 import cprd_gym  # noqa: F401 - registers the env ids
 from agents.evaluation import VALIDATION_SEED0
 from cprd_gym.physics import kernel as K
+from cprd_gym.task.config import TaskConfig
 
 SCENARIO, PERIOD = "CPRD-Saturating-v0", 0.01
 MOTOR_ERROR = slice(K.O_MOTOR_ERROR, K.O_MOTOR_ERROR + 3)
 PREVIEW = slice(K.O_PREVIEW_NEAR, K.O_PREVIEW_NEAR + 3)
 RESIDUAL = slice(K.O_RESIDUAL, K.O_RESIDUAL + 3)
 PD_COMMAND = slice(K.O_PD_COMMAND, K.O_PD_COMMAND + 3)
-VOLTAGE_BOUND, CARTESIAN_RATE, CARTESIAN_BOUND = 5.0, 0.3, 1.0  # the env's defaults
+_DEFAULTS = TaskConfig.defaults()  # the env's residual bounds and rate, as the probe's envs use them
+VOLTAGE_BOUND, CARTESIAN_RATE, CARTESIAN_BOUND = (
+    _DEFAULTS[k] for k in ("voltage_bound", "cartesian_rate", "cartesian_bound")
+)
 
 
 def run(seed: int, mode: str, policy) -> tuple[float, float]:

@@ -13,15 +13,9 @@ import numpy as np
 from cprd_gym.experiments.c_limit import CLoop, paired_rounds
 
 
-def single_env_steps_per_second(
-    env_id: str = "CPRD-v0", steps: int = 20_000, with_resets: bool = True, repeats: int = 1
-) -> float:
-    """Steps/s of ``gymnasium.make(env_id, agent_period=0.01)`` (100 substeps a step, default wrappers),
-    best of ``repeats`` timings of ``steps`` steps each."""
-    return max(_single_env_rate(env_id, steps, with_resets) for _ in range(repeats))
-
-
-def _single_env_rate(env_id: str, steps: int, with_resets: bool) -> float:
+def single_env_steps_per_second(env_id: str = "CPRD-v0", steps: int = 20_000, with_resets: bool = True) -> float:
+    """Steps/s of ``gymnasium.make(env_id, agent_period=0.01)`` (100 substeps a step, default wrappers), one
+    timing of ``steps`` steps (:func:`print_env_bench` repeats it in rounds)."""
     env = gym.make(env_id, agent_period=0.01)
     env.reset(seed=0)
     action = np.zeros(3, dtype=np.float32)
@@ -29,7 +23,6 @@ def _single_env_rate(env_id: str, steps: int, with_resets: bool) -> float:
         env.step(action)
     env.reset(seed=1)
     t0 = time.perf_counter()
-    resets = 0
     for _ in range(steps):
         _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
@@ -37,29 +30,25 @@ def _single_env_rate(env_id: str, steps: int, with_resets: bool) -> float:
                 env.reset()
             else:
                 env.unwrapped.task.steps[:] = 0  # keep stepping the same episode (steady-state rate)
-            resets += 1
     rate = steps / (time.perf_counter() - t0)
     env.close()
     return rate
 
 
-def vector_env_steps_per_second(
-    env_id: str = "CPRD-v0", num_envs: int = 64, steps: int = 300, repeats: int = 1
-) -> float:
-    """Env-steps/s of the native vector env (``gymnasium.make_vec``, agent_period=0.01), best of ``repeats``."""
+def vector_env_steps_per_second(env_id: str = "CPRD-v0", num_envs: int = 64, steps: int = 300) -> float:
+    """Env-steps/s of the native vector env (``gymnasium.make_vec``, agent_period=0.01), one timing of
+    ``steps`` steps (:func:`print_env_bench` repeats it in rounds)."""
     venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point", agent_period=0.01)
     venv.reset(seed=0)
     actions = np.zeros((num_envs, 3), dtype=np.float32)
     for _ in range(5):
         venv.step(actions)
-    best = 0.0
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            venv.step(actions)
-        best = max(best, steps * num_envs / (time.perf_counter() - t0))
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        venv.step(actions)
+    rate = steps * num_envs / (time.perf_counter() - t0)
     venv.close()
-    return best
+    return rate
 
 
 def print_env_bench(loop: CLoop | None, substeps: int = 100, repeats: int = 3) -> dict[str, float]:
