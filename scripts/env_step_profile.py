@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> None:
         "task.step_one (compiled task step + its Python)": lambda: task.step_one(action),
         "task.info_one (the info dict)": lambda: task.info_one(0),
         "task.reward_terms (info['reward_terms'])": lambda: task.reward_terms(0),
-        "observation as float32": lambda: task.obs[0].astype(np.float32),
+        "observation as float32 (task.obs_one)": lambda: task.obs_one(0),
         "empty call (the loop itself)": lambda: None,
     }
 

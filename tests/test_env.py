@@ -165,6 +165,22 @@ def test_action_validation():
     assert info["clipped_actions"] == 1
 
 
+def test_action_forms_step_alike():
+    """A float32 (3,) array (step_one's in-place path), a list and a (1, 3) float64 array give the same
+    episode; a wrong size still raises before stepping."""
+    rollouts = []
+    actions = np.random.default_rng(0).uniform(-1.2, 1.2, (20, 3)).astype(np.float32)  # some clipped
+    for form in (lambda a: a, lambda a: a.tolist(), lambda a: a.astype(np.float64).reshape(1, 3)):
+        env = gym.make("CPRD-v0")
+        env.reset(seed=3)
+        rollouts.append([env.step(form(a))[:2] for a in actions])
+        with pytest.raises(ValueError):
+            env.step(np.zeros(2, np.float32))
+    for other in rollouts[1:]:
+        for (obs, reward), (obs_other, reward_other) in zip(rollouts[0], other, strict=True):
+            assert np.array_equal(obs, obs_other) and reward == reward_other
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [

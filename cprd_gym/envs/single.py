@@ -210,7 +210,7 @@ class CPRDEnv(gym.Env):
         info = self.task.info_one(0)
         info["randomised"] = self.task.episodes[0].randomised
         self._has_reset = True
-        return self.task.obs[0].astype(np.float32), info
+        return self.task.obs_one(0), info
 
     def step(self, action):
         if not self._has_reset:
@@ -223,7 +223,7 @@ class CPRDEnv(gym.Env):
             self._trail.append(info["p"])
         if self.render_mode == "human":
             self.render()
-        return task.obs[0].astype(np.float32), reward, terminated, truncated, info
+        return task.obs_one(0), reward, terminated, truncated, info
 
     def render(self):
         if self.render_mode is None:

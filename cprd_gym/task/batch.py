@@ -147,6 +147,7 @@ class TaskBatch:
         smoothing = config.integral_smoothing if self.action_mode == "integral" else 0.0
         self.shared_gain = config.integral_axes == "shared" and self.action_mode == "integral"
         self.smoothing_alpha = self.agent_period / (smoothing + self.agent_period) if smoothing > 0 else None
+        self._filtered = self.smoothing_alpha is not None or self.guard is not None or self.shared_gain
         self._init_observation(config)
         self._allocate()
         self.cfg = self._packed_cfg(float(config.integral_gain))
@@ -191,6 +192,7 @@ class TaskBatch:
         self.slice_noise = np.zeros((num, self.max_steps + 1, slices, 3) if slices > 1 else (num, 1, 1, 3))
         self.terms = np.zeros((num, len(TERM_NAMES)))
         self.reward = np.zeros(num)
+        self._one_action = np.zeros((1, 3))  # step_one's action, converted in place
 
     def _packed_cfg(self, integral_gain: float) -> np.ndarray:
         """The kernel's configuration vector (``CFG``, packed by name)."""
@@ -324,8 +326,7 @@ class TaskBatch:
 
     def _step_systems(self, actions: np.ndarray) -> bool:
         """One compiled call for every system; False (nothing changed) when an action is not finite."""
-        filtered = self.smoothing_alpha is not None or self.guard is not None or self.shared_gain
-        if filtered and np.all(np.isfinite(actions)):
+        if self._filtered and np.all(np.isfinite(actions)):
             actions = self._counted_clip(actions)  # the kernel sees only what the filter and the guard let through
             if self.shared_gain:
                 actions = np.repeat(actions.mean(axis=1, keepdims=True), 3, axis=1)
@@ -389,7 +390,11 @@ class TaskBatch:
 
     def step_one(self, action) -> tuple[float, bool, bool]:
         """:meth:`step` for a batch of one, returning plain Python values (the single env's hot path)."""
-        a = np.array(action, dtype=np.float64).reshape(1, 3)
+        if type(action) is np.ndarray and action.shape == (3,):  # the usual case, without a new array
+            a = self._one_action
+            a[0] = action
+        else:
+            a = np.array(action, dtype=np.float64).reshape(1, 3)
         if not self._step_systems(a):
             raise ValueError(f"action must be finite (no NaN or inf), got {np.asarray(action).tolist()!r}")
         terminated = self.mem.item(0, K.M_STATUS) != K.STATUS_OK
@@ -413,7 +418,14 @@ class TaskBatch:
         return self.states[: self.num, S_STATUS].astype(np.int64)
 
     def reward_terms(self, i: int) -> dict[str, float]:
-        return dict(zip(TERM_NAMES, self.terms[i].tolist(), strict=True))
+        """System i's reward terms by name (``self.terms`` has one column per name, by construction)."""
+        return dict(zip(TERM_NAMES, self.terms[i].tolist(), strict=False))
+
+    def obs_one(self, i: int) -> np.ndarray:
+        """System i's observation as float32 (the single env's; ``obs[i]`` without the whole batch)."""
+        if self._all_columns and not (self.with_context or self.with_smoothed_action):
+            return self.full_obs[i].astype(np.float32)
+        return self.obs[i].astype(np.float32)
 
     def info_arrays(self) -> dict[str, np.ndarray]:
         """Per-system info (leading axis = system): positions (m), angles (rad), voltages (V), time (s)."""
