@@ -181,6 +181,21 @@ def test_action_forms_step_alike():
             assert np.array_equal(obs, obs_other) and reward == reward_other
 
 
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"observe": "errors_context"}, {"observe": "errors"}, {"action_mode": "integral", "integral_smoothing": 0.1}],
+)
+def test_single_env_observation_is_the_batch_row(kwargs):
+    """The single env's float32 observation (TaskBatch.obs_one, with or without its shortcut) is row 0 of
+    the task's ``obs``, whatever the observation set."""
+    env = CPRDEnv(**kwargs)
+    obs, _ = env.reset(seed=1)
+    assert np.array_equal(obs, env.task.obs[0].astype(np.float32))
+    for _ in range(3):
+        obs = env.step(np.full(3, 0.3, np.float32))[0]
+        assert obs.dtype == np.float32 and np.array_equal(obs, env.task.obs[0].astype(np.float32))
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [
