@@ -181,7 +181,6 @@ def test_action_forms_step_alike():
             assert np.array_equal(obs, obs_other) and reward == reward_other
 
 
-
 @pytest.mark.parametrize(
     "kwargs",
     [{}, {"observe": "errors_context"}, {"observe": "errors"}, {"action_mode": "integral", "integral_smoothing": 0.1}],
@@ -195,6 +194,7 @@ def test_single_env_observation_is_the_batch_row(kwargs):
     for _ in range(3):
         obs = env.step(np.full(3, 0.3, np.float32))[0]
         assert obs.dtype == np.float32 and np.array_equal(obs, env.task.obs[0].astype(np.float32))
+
 
 @pytest.mark.parametrize(
     "kwargs, match",
