@@ -36,6 +36,10 @@ ACTION_MEANING = {
     "cartesian": "per axis, rate of the Cartesian reference offset dp: d(dp)/dt = a * cartesian_rate [m/s], "
     "|dp| <= bound [m]; the PD's motor reference gets J_d(p_ref) dp",
     "setpoint": "motor-angle residual / bound, filtered with alpha per period, added to theta^o [rad]",
+    "integral_setpoint": "motor-angle residual / bound, filtered with alpha per period, added to theta^o [rad], "
+    "beside a fixed integral loop on the measured Cartesian error: d(dp)/dt = -integral_gain e (0 while the guard "
+    "holds it), |dp| <= offset_bound [m], sampled every integral_period [s]; theta^o gets J_d(p_ref) dp + residual; "
+    "with the guard the residual is 0 until its latch has engaged",
     "voltage": "voltage residual / bound, filtered with alpha per period, added to the PD's voltage before "
     "saturation [V]",
 }
@@ -119,12 +123,13 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
             "meaning": ACTION_MEANING[task.action_mode],
             "range": [-1.0, 1.0],
             "bound": task.bound.tolist(),
-            "bound_unit": {"setpoint": "rad", "voltage": "V"}.get(task.action_mode, "m"),
+            "bound_unit": {"setpoint": "rad", "integral_setpoint": "rad", "voltage": "V"}.get(task.action_mode, "m"),
             "cartesian_rate": task.cartesian_rate,
             "integral_gain": float(task.cfg[CFG["integral_gain"]]),
             "integral_map": task.integral_map,
             "integral_log_range": float(task.cfg[CFG["integral_log_range"]]),
-            "integral_period": task.integral_period if task.action_mode == "integral" else None,
+            "integral_period": task.integral_period if task.action_mode in ("integral", "integral_setpoint") else None,
+            "offset_bound": float(task.cfg[CFG["offset_bound"]]) if task.fixed_loop else None,
             "integral_dead_zone": float(task.cfg[CFG["integral_dead_zone"]]),
             "integral_base_gain": float(task.cfg[CFG["integral_base_gain"]]),
             "integral_axes": "shared" if task.shared_gain else "independent",

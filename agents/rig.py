@@ -12,11 +12,13 @@ every agent period, the rig does what the env does (``cprd_gym.physics.kernel.ob
 3. the policy: ``action = session.run(None, {"observation": obs[None]})[0][0]``;
 4. :class:`Guard` (models trained with ``integral_guard=True``): the action of a held loop becomes 0 (-1 with
    a base gain: gain 0 either way; the same filters as the env's, :mod:`cprd_gym.task.guard`, on the rig's
-   samples);
+   samples); in ``integral_setpoint`` mode the residual action is 0 until the guard's latch has engaged,
+   and a held loop's gain is 0 (``ResidualLoop.step(..., loop_held=guard.holding)``);
 5. :class:`ResidualLoop`: the action drives the residual the PD gets over the next period, as in the
    env: ``integral`` and ``cartesian`` modes integrate a Cartesian offset dp of the reference (the PD's
    motor-angle reference gets J_model(p_ref) dp, ramped linearly across the period), ``setpoint`` a
-   filtered motor-angle offset (ramped), ``voltage`` a filtered voltage added before saturation.
+   filtered motor-angle offset (ramped), ``integral_setpoint`` both: a fixed-gain loop's offset dp and a
+   filtered motor-angle offset, ``voltage`` a filtered voltage added before saturation.
 
 The paper's PD keeps running at its own rate (10 kHz) on the motor-angle reference theta^o plus the
 offset; with a zero action the loop adds nothing, so the rig falls back to the PD.
@@ -31,6 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 METADATA_PREFIX = "cprd."
+LOOP_MODES = ("integral", "integral_setpoint")  # the action modes with an integral loop on the camera error
 
 
 @dataclass(frozen=True)
@@ -40,11 +43,12 @@ class RigSpec:
     :param fields: observation fields in order: dicts with ``name``, ``size``, ``meaning``, ``unit``,
         ``scale`` (observation entry = value / scale, then clipped).
     :param clip: observation clip (entries are in [-clip, clip]).
-    :param action_mode: ``integral``, ``cartesian``, ``setpoint`` or ``voltage``.
-    :param bound: per-axis bound of the residual (m, m, rad or V by mode).
+    :param action_mode: ``integral``, ``cartesian``, ``integral_setpoint``, ``setpoint`` or ``voltage``.
+    :param bound: per-axis bound of the residual (m, m, rad, rad or V by mode).
     :param agent_period: seconds between two policy calls.
     :param cartesian_rate: offset rate at action 1 in ``cartesian`` mode [m/s].
-    :param integral_gain: largest integral gain in ``integral`` mode [1/s].
+    :param integral_gain: largest integral gain in ``integral`` mode [1/s]; the loop's fixed gain in
+        ``integral_setpoint`` mode.
     :param integral_log_range: 0 for the linear gain map k = integral_gain max(a, 0); > 0 for the log map
         k = integral_gain exp(integral_log_range (a - 1)).
     :param alpha: filter coefficient of ``setpoint`` / ``voltage`` modes (1 = no filter).
@@ -59,6 +63,7 @@ class RigSpec:
     :param integral_period: sampling period of the ``integral`` mode's loop [s] (0: the agent period);
         with a shorter one the loop also integrates at the camera samples inside each agent period
         (:meth:`ResidualLoop.integrate`).
+    :param offset_bound: ``integral_setpoint`` mode: the bound of the loop's Cartesian offset per axis [m].
     :param extra: every other metadata entry (env id and arguments, PD gains, u_max, ...).
     """
 
@@ -78,11 +83,12 @@ class RigSpec:
     integral_base_gain: float = 0.0
     integral_engage_limit: float | None = None
     integral_axes: str = "independent"
+    offset_bound: float = 0.0
 
     @property
     def ramp_period(self) -> float:
         """Seconds between two updates of the residual: the integral loop's sampling period, else the agent's."""
-        if self.action_mode == "integral" and self.integral_period > 0:
+        if self.action_mode in LOOP_MODES and self.integral_period > 0:
             return self.integral_period
         return self.agent_period
 
@@ -126,6 +132,7 @@ class RigSpec:
             integral_base_gain=float(action.get("integral_base_gain", 0.0)),
             integral_engage_limit=(action.get("guard") or {}).get("engage_limit_m"),
             integral_axes=str(action.get("integral_axes", "independent")),
+            offset_bound=float(action.get("offset_bound") or 0.0),
         )
 
     @classmethod
@@ -273,6 +280,7 @@ class Guard:
             )
         limit = ENGAGE_LIMIT if spec.integral_engage_limit is None else float(spec.integral_engage_limit)
         self.filters = IntegralGuard(1, spec.agent_period, spec.integral_base_gain, limit)
+        self.fixed_loop = spec.action_mode == "integral_setpoint"
 
     @staticmethod
     def _measurement(p_meas, v_meas, p_ref, theta_dot, saturation):
@@ -302,8 +310,17 @@ class Guard:
         """Whether the integral loop is held now (the env's ``info["integral_guard_holding"]``)."""
         return bool(self.filters.holding[0])
 
+    @property
+    def engaged(self) -> bool:
+        """Whether the guard's latch has engaged since the reset."""
+        return bool(self.filters.engaged[0])
+
     def gate(self, action: np.ndarray) -> np.ndarray:
-        """The action the loop gets: the action of gain 0 while held, else the policy's."""
+        """The action the loop gets: in ``integral`` mode the action of gain 0 while held, else the
+        policy's; in ``integral_setpoint`` mode 0 until the latch has engaged (the loop itself is held
+        through ``ResidualLoop.step(..., loop_held=self.holding)``)."""
+        if self.fixed_loop:
+            return np.asarray(action, dtype=np.float64).reshape(3) if self.engaged else np.zeros(3)
         if self.holding:
             return np.full(3, self.filters.off_action)
         return np.asarray(action, dtype=np.float64).reshape(3)
@@ -318,22 +335,25 @@ class ResidualLoop:
     at the current reference p_ref (also when its reference frame is uncoupled); then, over the next
     period, add to the PD:
 
-    * ``integral`` / ``cartesian`` / ``setpoint``: to the motor-angle reference theta^o the offset
-      ``ramp_start + ramp_rate * s`` for s in [0, period) (its rate is not fed to the PD's velocity
+    * ``integral`` / ``cartesian`` / ``integral_setpoint`` / ``setpoint``: to the motor-angle reference
+      theta^o the offset ``ramp_start + ramp_rate * s`` for s in [0, period) (its rate is not fed to the PD's velocity
       reference);
     * ``voltage``: ``voltage_offset`` [V] to the PD's voltage, before saturation.
 
     In ``integral`` mode with an ``integral_period`` shorter than the agent period, the ramp lasts one
     integral period, and at each further camera sample of the agent period (``spec.integral_samples
     - 1`` of them) call :meth:`integrate` with the camera error and the Jacobian there; the gain stays
-    the one the last action chose.
+    the one the last action chose. ``integral_setpoint`` mode does the same with its fixed gain (0 for
+    the period when ``loop_held``); its ``residual`` is the filtered setpoint residual, its loop's offset
+    ``offset`` (/ ``spec.offset_bound``), and the ramp goes to J_d dp + residual * bound (the residual's
+    change within the first loop sample).
 
     :param spec: the exported model's :class:`RigSpec`.
     """
 
     def __init__(self, spec: RigSpec) -> None:
         self.spec = spec
-        self.pos_error = spec.field_slice("pos_error") if spec.action_mode == "integral" else None
+        self.pos_error = spec.field_slice("pos_error") if spec.action_mode in LOOP_MODES else None
         self.reset()
 
     def reset(self) -> None:
@@ -342,16 +362,20 @@ class ResidualLoop:
         self._ramp_start = np.zeros(3)
         self._ramp_rate = np.zeros(3)
         self._gain = np.zeros(3)
+        self.offset = np.zeros(3)
 
-    def step(self, action: np.ndarray, observation: np.ndarray, jacobian: np.ndarray | None = None) -> np.ndarray:
+    def step(
+        self, action: np.ndarray, observation: np.ndarray, jacobian: np.ndarray | None = None, loop_held: bool = False
+    ) -> np.ndarray:
         """Advance by one period; returns the new residual / bound (also in ``self.residual``).
 
         :param action: the policy's output (clipped to [-1, 1]).
         :param observation: the observation the policy just saw (``integral`` mode reads its error).
-        :param jacobian: the PD model's J_d at p_ref (3x3, [1/m]); required in ``integral`` / ``cartesian``.
+        :param jacobian: the PD model's J_d at p_ref (3x3, [1/m]); required in the Cartesian and loop modes.
+        :param loop_held: ``integral_setpoint`` mode: the guard holds the loop this period (``Guard.holding``).
         """
         spec = self.spec
-        if jacobian is None and spec.action_mode in ("integral", "cartesian"):
+        if jacobian is None and spec.action_mode in ("integral", "cartesian", "integral_setpoint"):
             raise ValueError(f"step needs the model Jacobian at p_ref in {spec.action_mode!r} mode")
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(3), -1.0, 1.0)
         if not np.all(np.isfinite(a)):
@@ -373,10 +397,18 @@ class ResidualLoop:
                 dead = spec.integral_dead_zone
                 self._gain = spec.integral_gain * np.maximum(a - dead, 0.0) / (1.0 - dead)
             new = self._integrated(error)
+        elif spec.action_mode == "integral_setpoint":
+            error = np.asarray(observation, dtype=np.float64)[self.pos_error] * self._pos_scale
+            self._gain = np.full(3, 0.0 if loop_held else spec.integral_gain)
+            self.offset = self._loop_offset(error)
+            new = self.residual + spec.alpha * (a - self.residual)
         elif spec.action_mode in ("setpoint", "voltage"):
             new = self.residual + spec.alpha * (a - self.residual)
         else:
-            raise ValueError(f"action mode must be integral, cartesian, setpoint or voltage, got {spec.action_mode!r}")
+            raise ValueError(
+                "action mode must be integral, integral_setpoint, cartesian, setpoint or voltage, "
+                f"got {spec.action_mode!r}"
+            )
         self.residual = new
         self._update_ramp(jacobian)
         return new
@@ -385,12 +417,15 @@ class ResidualLoop:
         """One further sample of the ``integral`` loop inside an agent period: the camera error [m]
         measured now (clipped like the observed one) under the gain of the last :meth:`step`."""
         spec = self.spec
-        if spec.action_mode != "integral" or spec.integral_samples < 2:
+        if spec.action_mode not in LOOP_MODES or spec.integral_samples < 2:
             raise ValueError("integrate is for the integral mode with an integral_period shorter than the agent period")
         clip = spec.clip * self._pos_scale
         error = np.clip(np.asarray(pos_error, dtype=np.float64).reshape(3), -clip, clip)
         self.previous = self.residual.copy()
-        self.residual = self._integrated(error)
+        if spec.action_mode == "integral_setpoint":
+            self.offset = self._loop_offset(error)
+        else:
+            self.residual = self._integrated(error)
         self._update_ramp(jacobian)
         return self.residual
 
@@ -399,13 +434,20 @@ class ResidualLoop:
         spec = self.spec
         return np.clip(self.residual - self._gain * error * spec.ramp_period / spec.bound, -1.0, 1.0)
 
+    def _loop_offset(self, error: np.ndarray) -> np.ndarray:
+        """``integral_setpoint`` mode: the loop's offset after one sample on ``error`` [m]."""
+        spec = self.spec
+        return np.clip(self.offset - self._gain * error * spec.ramp_period / spec.offset_bound, -1.0, 1.0)
+
     @property
     def _pos_scale(self) -> float:
         return float(next(f["scale"] for f in self.spec.fields if f["name"] == "pos_error"))
 
     @property
     def cartesian_offset(self) -> np.ndarray:
-        """Offset dp of the Cartesian reference [m] (``integral`` / ``cartesian`` modes)."""
+        """Offset dp of the Cartesian reference [m] (``integral`` / ``cartesian`` / ``integral_setpoint`` modes)."""
+        if self.spec.action_mode == "integral_setpoint":
+            return self.offset * self.spec.offset_bound
         return self.residual * self.spec.bound
 
     @property
@@ -428,7 +470,9 @@ class ResidualLoop:
         if spec.action_mode == "setpoint":
             self._ramp_start = self.previous * spec.bound
             self._ramp_rate = (self.residual - self.previous) * spec.bound / spec.agent_period
-        elif spec.action_mode in ("integral", "cartesian"):
+        elif spec.action_mode in ("integral", "cartesian", "integral_setpoint"):
             target = np.asarray(jacobian, dtype=np.float64) @ self.cartesian_offset  # J_d dp, first order in dp
+            if spec.action_mode == "integral_setpoint":
+                target = target + self.residual * spec.bound
             start = self._ramp_start + self._ramp_rate * spec.ramp_period  # where the last ramp ended
             self._ramp_start, self._ramp_rate = start, (target - start) / spec.ramp_period

@@ -27,7 +27,7 @@ SCENARIO = "CPRD-Paper1-v0"  # 4 s episodes
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory) -> Path:
-    """A tiny SAC run in the default formulation (integral mode, 50 ms decisions, 10 ms loop, guard), with
+    """A tiny SAC run in the default formulation (integral_setpoint mode, 50 ms decisions, 10 ms loop, guard), with
     VecNormalize and a non-zero initial policy, so that its deterministic actions vary."""
     root = tmp_path_factory.mktemp("runs")
     args = [
@@ -182,7 +182,8 @@ def test_onnx_matches_sb3_predict_on_real_observations(run_dir, onnx_file):
 def test_onnx_metadata_states_the_rig_conventions(run_dir, onnx_file):
     spec = rig.RigSpec.from_onnx(str(onnx_file))
     assert [f["name"] for f in spec.fields][:2] == ["pos_error", "vel_error"]
-    assert spec.obs_dim == 33 and spec.action_mode == "integral" and spec.agent_period == pytest.approx(0.05)
+    assert spec.obs_dim == 34 and spec.action_mode == "integral_setpoint" and spec.agent_period == pytest.approx(0.05)
+    assert spec.offset_bound == 1.0 and spec.integral_gain == 7.0 and spec.bound.tolist() == [0.05] * 3
     assert spec.fields[0]["unit"] == "m" and spec.fields[0]["scale"] == 0.01 and spec.clip == 10.0
     assert spec.extra["pd"]["K_lp"] == 4200.0 and spec.extra["env_id"] == SCENARIO
 
@@ -243,9 +244,10 @@ def guard_samples(env) -> tuple[np.ndarray, ...]:
 def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int, camera=None, guard=None) -> list:
     """One episode: the rig builds each observation and runs the loop; both must match the env. With an
     integral loop faster than the agent, ``camera`` (the same noise-free env at the loop's period, holding
-    each action, without a guard) gives the camera samples inside each agent period. With ``guard`` (a
-    :class:`agents.rig.Guard`) the rig gates each action as the env does. Returns the guard's holding
-    state before each step (None without a guard)."""
+    each action, without a guard) gives the camera samples inside each agent period (``integral_setpoint``
+    mode: built with ``residual_smoothing=0``, it is given the rig's residual and the loop's gain of the
+    period). With ``guard`` (a :class:`agents.rig.Guard`) the rig gates each action as the env does.
+    Returns the guard's holding state before each step (None without a guard)."""
     obs_env, info = env.reset(seed=seed)
     if camera is not None:
         camera.reset(seed=seed)
@@ -265,9 +267,13 @@ def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int, cam
         if guard is not None:
             assert guard.holding == info["integral_guard_holding"]
         applied = action if guard is None else guard.gate(action)  # the env gates its own
-        jac = model_jacobian(env) if spec.action_mode in ("integral", "cartesian") else None
-        loop.step(applied, obs, jac)
+        jac = model_jacobian(env) if spec.action_mode in ("integral", "cartesian", "integral_setpoint") else None
+        loop_held = guard is not None and guard.holding
+        loop.step(applied, obs, jac, loop_held=loop_held)
         if camera is not None:
+            if spec.action_mode == "integral_setpoint":  # the twin runs the rig's residual and loop gain
+                camera.unwrapped.task.integral_gain = 0.0 if loop_held else spec.integral_gain
+                applied = loop.residual.copy()
             for _ in range(spec.integral_samples - 1):
                 camera.step(applied)
                 loop.integrate(env_fields(camera)["pos_error"], model_jacobian(camera))
@@ -279,6 +285,8 @@ def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int, cam
         fields = env_fields(env)
         fields |= context.update(fields["pos_error"]) if context else {}
         np.testing.assert_allclose(loop.residual, task.residual[0], atol=1e-8, rtol=0)  # of the bound: |residual| <= 1
+        if spec.action_mode == "integral_setpoint":
+            np.testing.assert_allclose(loop.offset, task.offset[0], atol=1e-8, rtol=0)
         if spec.action_mode == "voltage":
             np.testing.assert_allclose(loop.voltage_offset, task.du[0], atol=1e-9, rtol=0)
         else:  # the ramp's start accumulates rounding over the episode: to its size
@@ -300,10 +308,11 @@ def test_rig_loop_driven_by_the_onnx_file_reproduces_the_env_episode(run_dir, on
     # on Paper2 (noise-free like Paper1, trained on), where the guard lets the loop act
     env = gym.make("CPRD-Paper2-v0", **ctrl.env_kwargs)
     # with an integral loop faster than the decisions, the camera samples between come from a faster twin
-    twin = {**ctrl.env_kwargs, "agent_period": spec.ramp_period, "integral_guard": False}
+    twin = {**ctrl.env_kwargs, "agent_period": spec.ramp_period, "integral_guard": False, "residual_smoothing": 0.0}
     camera = gym.make("CPRD-Paper2-v0", **twin) if spec.integral_samples > 1 else None
     held = drive(env, rig.ResidualLoop(spec), spec, policy, seed=7, camera=camera, guard=rig.Guard(spec))
     assert len(held) == 80 and not all(held) and np.abs(env.unwrapped.task.residual[0]).max() > 1e-6
+    assert np.abs(env.unwrapped.task.offset[0]).max() > 1e-6  # the loop acted too
 
 
 @pytest.mark.parametrize("mode", ["cartesian", "setpoint", "voltage"])
@@ -352,6 +361,26 @@ def test_rig_guard_gates_the_loop_as_the_env_does(scenario, integral_period, bas
     with pytest.raises(ValueError, match="Guard is for models exported with integral_guard=True"):
         rig.Guard(rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in export.rig_metadata(
             Controller("x", PDPolicy(), {**kwargs, "integral_guard": False}), scenario).items()}))  # fmt: skip
+
+
+def test_rig_runs_the_fixed_loop_and_the_residual_of_the_integral_setpoint_mode():
+    """The default formulation's mode on noisy CPRD-v0 (one loop sample per decision): the rig's guard zeroes
+    the residual until its latch engages and holds the loop where the env's does; residual, loop offset
+    and ramp stay the env's."""
+    from cprd_gym.task.formulation import DEFAULT_FORMULATION
+
+    kwargs = {**DEFAULT_FORMULATION, "integral_period": None}
+    meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), "CPRD-v0")
+    spec = rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in meta.items()})
+    assert spec.action_mode == "integral_setpoint" and meta["action"]["bound_unit"] == "rad"
+    env = gym.make("CPRD-v0", **kwargs)
+    env.unwrapped.task.max_steps = 120
+    rng = np.random.default_rng(4)
+    held = drive(env, rig.ResidualLoop(spec), spec, lambda obs: rng.uniform(-1.0, 1.0, 3), seed=1,
+                 guard=rig.Guard(spec))  # fmt: skip
+    task = env.unwrapped.task
+    assert held[0] and not all(held) and task.guard.engaged[0]
+    assert np.abs(task.residual[0]).max() > 1e-3 and np.abs(task.offset[0]).max() > 1e-4
 
 
 def test_rig_loop_and_context_filter_reproduce_the_default_formulation():

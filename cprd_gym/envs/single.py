@@ -33,7 +33,7 @@ class CPRDEnv(gym.Env):
     ## Action Space
     ``Box(-1, 1, (3,), float32)``. Out-of-range actions are clipped (counted in
     ``info["clipped_actions"]``); NaN or infinite actions raise ``ValueError``. The applied residual
-    is observed. Four documented modes:
+    is observed. Five documented modes:
 
     | mode | the action is | applied to the PD | bound |
     |---|---|---|---|
@@ -41,12 +41,18 @@ class CPRDEnv(gym.Env):
     | ``integral`` | gain of an integral loop on the camera error, d(dp)/dt = -10/s max(a, 0) e | as cartesian | 1 m |
     | ``integral``, dead zone dz | that gain as 10/s max(a - dz, 0) / (1 - dz): 0 for a <= dz | as cartesian | 1 m |
     | ``integral``, map ``log`` | that gain as 10/s exp(3.0 (a - 1)): 0.025-10 /s | as cartesian | 1 m |
+    | ``integral_setpoint`` | setpoint residual / bound, beside a fixed loop | both added to theta^o | as setpoint |
     | ``setpoint`` | motor-angle residual / bound (30 ms filter) | added to theta^o | ``setpoint_bound`` |
     | ``voltage`` | voltage residual / bound (30 ms filter) | added to u before saturation | 5 V |
 
     In ``integral`` mode, ``integral_period`` (e.g. 0.01 s under a 0.05 s agent period) lets the loop
     integrate the camera error at that rate under the gain the agent chose for its period; a constant
-    action a is then exactly the classical PD(+FF)+I loop of gain 10/s * a at that rate.
+    action a is then exactly the classical PD(+FF)+I loop of gain 10/s * a at that rate. The
+    ``integral_setpoint`` mode runs that loop at the fixed gain ``integral_gain`` (its offset bounded by
+    ``cartesian_bound``) and adds the action's filtered residual to the motor-angle reference (the
+    observed ``residual``; within an agent period the residual's change ramps over the first loop
+    sample); a zero action is that classical loop. With ``integral_guard`` the guard holds the loop
+    (gain 0, offset kept) as in ``integral`` mode, and the residual is zero until its latch engages.
 
     Motor-angle residuals ramp linearly across each period, so they never step; their rate is not
     fed to the PD's velocity reference, so the PD's velocity term damps fast residual changes instead
@@ -149,12 +155,15 @@ class CPRDEnv(gym.Env):
       ``integral_map``, ``integral_period`` (the integral loop samples the camera faster than the agent
       decides), ``integral_dead_zone``, ``integral_base_gain``, ``integral_guard``
       (``info["integral_guard_holding"]``), ``integral_engage_limit``, ``integral_smoothing`` and
-      ``integral_axes``
+      ``integral_axes``, the ``integral_setpoint`` mode
       (2026-12-18; with a filter the observation ends in ``smoothed_action``), the ``errors_sat`` / ``errors_context`` /
       ``errors_context_nosat`` observation sets, the training mixture ``CPRD-Mix-v0`` and the ``-Gain``
       task ids (``cprd_gym.task.formulation``); the failure penalty is charged once. 2026-12-17: the
       modules moved into layers (this class from ``cprd_gym.env`` to ``cprd_gym.envs.single``; README,
-      "Development"); the ids, their arguments and their episodes are unchanged.
+      "Development"); the ids, their arguments and their episodes are unchanged. 2026-12-18 (C15): the
+      formulation registered for ``CPRD-Mix-v0`` and the ``-Gain`` ids became ``integral_setpoint`` mode
+      (``DEFAULT_FORMULATION``; before, ``GAIN_FORMULATION``, whose action is the loop's gain): pass
+      ``**GAIN_FORMULATION`` to ``gymnasium.make`` for the earlier task.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}

@@ -1080,8 +1080,10 @@ MEM, MEM_WIDTH = _layout(
     ("dth_rate", 3),
     ("residual", 3),
     ("prev_action", 3),
+    ("offset", 3),  # integral_setpoint mode: the integral loop's Cartesian offset / offset_bound
+    ("loop_gain", 1),  # integral_setpoint mode: the loop's gain this period [1/s] (0 while the guard holds it)
 )
-_M = {k: (v.start, v.stop) for k, v in MEM.items()}
+_M = {k: (v.start, v.stop) if isinstance(v, slice) else (v, v + 1) for k, v in MEM.items()}
 M_S0, M_S1 = _M["state"]
 M_P0, M_P1 = _M["plant"]
 M_Q0, M_Q1 = _M["ctrl"]
@@ -1089,9 +1091,10 @@ M_T0, M_T1 = _M["traj"]
 M_W0, M_W1 = _M["spec"]
 M_A0, M_A1 = _M["aux"]
 M_DU, M_DTH, M_RATE, M_RES, M_PREV = (_M[k][0] for k in ("du", "dth", "dth_rate", "residual", "prev_action"))
+M_OFFSET, M_LOOP_GAIN = _start(MEM, "offset"), _start(MEM, "loop_gain")
 M_STATUS = M_S0 + S_STATUS
 # Layout of the per-batch configuration vector (TaskBatch.cfg), packed by name with pack(CFG, ...).
-MODE_SETPOINT, MODE_VOLTAGE, MODE_CARTESIAN, MODE_INTEGRAL = 0, 1, 2, 3
+MODE_SETPOINT, MODE_VOLTAGE, MODE_CARTESIAN, MODE_INTEGRAL, MODE_INTEGRAL_SETPOINT = 0, 1, 2, 3, 4
 CFG, CFG_WIDTH = _layout(
     ("mode", 1),
     ("alpha", 1),
@@ -1111,12 +1114,14 @@ CFG, CFG_WIDTH = _layout(
     ("integral_slices", 1),
     ("integral_dead_zone", 1),
     ("integral_base_gain", 1),
+    ("offset_bound", 1),  # integral_setpoint mode: the offset's bound per axis [m] ("bound" is the setpoint's)
 )
 C_MODE, C_ALPHA, C_PERIOD, C_N_SUB, C_NUM, C_SHADOW, C_POS_NOISE, C_VEL_NOISE, C_DURATION, C_PRIVILEGED = (
     _start(CFG, k)
     for k in ("mode", "alpha", "period", "n_sub", "num", "shadow", "pos_noise", "vel_noise", "duration", "privileged")
 )
 C_BOUND, C_WEIGHTS, C_CARTESIAN_RATE = (_start(CFG, k) for k in ("bound", "weights", "cartesian_rate"))
+C_OFFSET_BOUND = _start(CFG, "offset_bound")
 C_INTEGRAL_GAIN, C_INTEGRAL_LOG_RANGE, C_INTEGRAL_SLICES, C_INTEGRAL_DEAD_ZONE, C_INTEGRAL_BASE_GAIN = (
     _start(CFG, k)
     for k in ("integral_gain", "integral_log_range", "integral_slices", "integral_dead_zone", "integral_base_gain")
@@ -1141,13 +1146,21 @@ def _actions_finite(actions, num):
 def _offset_to_motor_residual(row, cfg, period, Lq, Uq, Jq, jdq):
     """Cartesian offset -> motor-angle residual, first order through the model's Jacobian at the
     reference, J_nom(p^o) dp. Unlike IK(p^o + dp) - IK(p^o) it reaches every motor offset (Example 2
-    needs ones no nearby pose has). The ramp starts where the last one ended."""
+    needs ones no nearby pose has). The ramp starts where the last one ended. In ``integral_setpoint``
+    mode the offset is the loop's (``offset``) and the setpoint residual is added to its image."""
     ctrl = row[M_Q0:M_Q1]
     p0, p1, p2 = row[M_A0 + A_P_REF], row[M_A0 + A_P_REF + 1], row[M_A0 + A_P_REF + 2]
     _geometry(p0, p1, p2, 0.0, 0.0, 0.0, ctrl, Q_ANCHORS, Q_R, Lq, Uq, Jq, jdq)
+    combined = cfg[C_MODE] == MODE_INTEGRAL_SETPOINT
+    at = M_OFFSET if combined else M_RES
+    b0 = C_OFFSET_BOUND if combined else C_BOUND
+    b1 = C_OFFSET_BOUND if combined else C_BOUND + 1
+    b2 = C_OFFSET_BOUND if combined else C_BOUND + 2
     for k in range(3):
-        target = Jq[k, 0] * row[M_RES] * cfg[C_BOUND] + Jq[k, 1] * row[M_RES + 1] * cfg[C_BOUND + 1]
-        target += Jq[k, 2] * row[M_RES + 2] * cfg[C_BOUND + 2]
+        target = Jq[k, 0] * row[at] * cfg[b0] + Jq[k, 1] * row[at + 1] * cfg[b1]
+        target += Jq[k, 2] * row[at + 2] * cfg[b2]
+        if combined:
+            target += row[M_RES + k] * cfg[C_BOUND + k]
         start = row[M_DTH + k] + row[M_RATE + k] * period  # where the last ramp ended
         row[M_DTH + k] = start
         row[M_RATE + k] = (target - start) / period
@@ -1160,7 +1173,8 @@ def _apply_actions(actions, mem, cfg, obs, clipped):
     alpha, period = cfg[C_ALPHA], cfg[C_PERIOD]
     cart_step = cfg[C_CARTESIAN_RATE] * period  # largest change of the Cartesian offset per step [m]
     # the integral loop samples the camera integral_slices times per agent period (_integral_slice)
-    ramp_period = period / cfg[C_INTEGRAL_SLICES] if mode == MODE_INTEGRAL else period
+    looped = mode == MODE_INTEGRAL or mode == MODE_INTEGRAL_SETPOINT
+    ramp_period = period / cfg[C_INTEGRAL_SLICES] if looped else period
     Lq, Uq, Jq, jdq = np.empty(4), np.empty((4, 5)), np.empty((3, 3)), np.empty(3)
     for b in range(int(cfg[C_NUM])):
         row = mem[b]
@@ -1191,7 +1205,10 @@ def _apply_actions(actions, mem, cfg, obs, clipped):
                 row[M_DTH + k] = res * bound
                 row[M_RATE + k] = (new - res) * bound / period
             row[M_RES + k] = new
-        if mode == MODE_CARTESIAN or mode == MODE_INTEGRAL:
+            if mode == MODE_INTEGRAL_SETPOINT:  # the fixed-gain loop's offset, beside the smoothed residual
+                step = row[M_LOOP_GAIN] * obs[b, O_POS_ERROR + k] * E_POS * ramp_period / cfg[C_OFFSET_BOUND]
+                row[M_OFFSET + k] = min(1.0, max(-1.0, row[M_OFFSET + k] - step))
+        if mode == MODE_CARTESIAN or looped:
             _offset_to_motor_residual(row, cfg, ramp_period, Lq, Uq, Jq, jdq)
         clipped[b] += was_clipped
 
@@ -1215,8 +1232,9 @@ def _integral_gain(cfg, a):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _integral_slice(actions, mem, cfg, slice_noise, steps, s):
-    """Slice s >= 1 of an agent period in ``integral`` mode: the loop integrates the camera error
-    measured now (its own noise sample), with the gain the agent chose at the period's start."""
+    """Slice s >= 1 of an agent period in ``integral`` (or ``integral_setpoint``) mode: the loop integrates
+    the camera error measured now (its own noise sample), with the gain the agent chose at the period's
+    start (the period's ``loop_gain``)."""
     ramp_period = cfg[C_PERIOD] / cfg[C_INTEGRAL_SLICES]
     clip = OBS_CLIP * E_POS  # as the observed error the first slice integrates
     Lq, Uq, Jq, jdq = np.empty(4), np.empty((4, 5)), np.empty((3, 3)), np.empty(3)
@@ -1226,8 +1244,12 @@ def _integral_slice(actions, mem, cfg, slice_noise, steps, s):
         for k in range(3):
             error = row[M_S0 + S_P + k] + slice_noise[b, j, s, k] - row[M_A0 + A_P_REF + k]
             error = min(clip, max(-clip, error))
-            step = _integral_gain(cfg, actions[b, k]) * error * ramp_period / cfg[C_BOUND + k]
-            row[M_RES + k] = min(1.0, max(-1.0, row[M_RES + k] - step))
+            if cfg[C_MODE] == MODE_INTEGRAL_SETPOINT:
+                step = row[M_LOOP_GAIN] * error * ramp_period / cfg[C_OFFSET_BOUND]
+                row[M_OFFSET + k] = min(1.0, max(-1.0, row[M_OFFSET + k] - step))
+            else:
+                step = _integral_gain(cfg, actions[b, k]) * error * ramp_period / cfg[C_BOUND + k]
+                row[M_RES + k] = min(1.0, max(-1.0, row[M_RES + k] - step))
         _offset_to_motor_residual(row, cfg, ramp_period, Lq, Uq, Jq, jdq)
 
 

@@ -60,6 +60,7 @@ INTEGRAL_LOG_RANGE = 0.5 * math.log(400.0)
 MODE_CODES = {
     "cartesian": K.MODE_CARTESIAN,
     "integral": K.MODE_INTEGRAL,
+    "integral_setpoint": K.MODE_INTEGRAL_SETPOINT,
     "setpoint": K.MODE_SETPOINT,
     "voltage": K.MODE_VOLTAGE,
 }
@@ -130,6 +131,7 @@ class TaskBatch:
             "voltage": np.full(3, float(config.voltage_bound)),
             "cartesian": np.full(3, float(config.cartesian_bound)),
             "integral": np.full(3, float(config.cartesian_bound)),
+            "integral_setpoint": resolved.setpoint_bound.copy(),  # the residual's (the loop's: cartesian_bound)
         }[config.action_mode]
         self.cartesian_rate = float(config.cartesian_rate)
         smoothing = config.residual_smoothing
@@ -141,16 +143,20 @@ class TaskBatch:
         self.integral_map = config.integral_map
         self.integral_slices = resolved.integral_slices
         self.integral_period = self.agent_period / self.integral_slices
-        guarded = config.integral_guard and self.action_mode == "integral"
+        self.fixed_loop = self.action_mode == "integral_setpoint"  # a fixed-gain loop beside the residual
+        guarded = config.integral_guard and self.action_mode in ("integral", "integral_setpoint")
         guard_args = (num, self.agent_period, config.integral_base_gain, config.integral_engage_limit)
         self.guard = IntegralGuard(*guard_args) if guarded else None
         smoothing = config.integral_smoothing if self.action_mode == "integral" else 0.0
         self.shared_gain = config.integral_axes == "shared" and self.action_mode == "integral"
         self.smoothing_alpha = self.agent_period / (smoothing + self.agent_period) if smoothing > 0 else None
-        self._filtered = self.smoothing_alpha is not None or self.guard is not None or self.shared_gain
+        self._filtered = (
+            self.smoothing_alpha is not None or self.guard is not None or self.shared_gain or self.fixed_loop
+        )
         self._init_observation(config)
         self._allocate()
-        self.cfg = self._packed_cfg(float(config.integral_gain))
+        self.integral_gain = float(config.integral_gain)
+        self.cfg = self._packed_cfg(self.integral_gain)
         self.episodes: list[Episode | None] = [None] * num
         self.clipped = np.zeros(num, dtype=np.int64)
 
@@ -183,6 +189,8 @@ class TaskBatch:
         self.trajs, self.specs, self.aux = view["traj"], view["spec"], view["aux"]
         self.du, self.dth, self.dth_rate = view["du"], view["dth"], view["dth_rate"]
         self.residual = view["residual"][:num]  # applied residual / bound
+        self.offset = view["offset"]  # integral_setpoint mode: the loop's Cartesian offset / cartesian_bound
+        self.loop_gain = view["loop_gain"][:num]  # integral_setpoint mode: the loop's gain this period [1/s]
         self.prev_action = view["prev_action"][:num]
         self.gusts = np.zeros((rows, n_gust, 3))
         self.steps = np.zeros(num, dtype=np.int64)
@@ -217,6 +225,7 @@ class TaskBatch:
             integral_slices=self.integral_slices,
             integral_dead_zone=float(self.config.integral_dead_zone),
             integral_base_gain=float(self.config.integral_base_gain),
+            offset_bound=float(self.config.cartesian_bound),
         )
         cfg[CFG["integral_log_range"]] = INTEGRAL_LOG_RANGE if self.integral_map == "log" else 0.0
         return cfg
@@ -267,6 +276,7 @@ class TaskBatch:
         self.du[rows] = 0.0
         self.dth[rows] = 0.0
         self.dth_rate[rows] = 0.0
+        self.offset[rows] = 0.0
         self._draw_noise(rng, i, ep.noise_factor)
         observe_batch(
             self.states[i : i + 1],
@@ -333,7 +343,9 @@ class TaskBatch:
             if self.smoothing_alpha is not None:
                 self.smoothed_action += self.smoothing_alpha * (actions - self.smoothed_action)
                 actions = self.smoothed_action.copy()
-            if self.guard is not None:
+            if self.fixed_loop:
+                actions = self._fixed_loop_actions(actions)
+            elif self.guard is not None:
                 actions = self.guard.gate(actions)
         stepped = task_step(
             actions,
@@ -353,6 +365,15 @@ class TaskBatch:
         if stepped and self.guard is not None:
             self.guard.update(self._measurement(slice(0, self.num)))
         return stepped
+
+    def _fixed_loop_actions(self, actions: np.ndarray) -> np.ndarray:
+        """``integral_setpoint`` mode: the loop's gain this period (``integral_gain``, 0 where the guard holds
+        the loop) and the residual actions, zero until the guard's latch has engaged."""
+        if self.guard is None:
+            self.loop_gain[:] = self.integral_gain
+            return actions
+        self.loop_gain[:] = np.where(self.guard.holding, 0.0, self.integral_gain)
+        return np.where(self.guard.engaged[:, None], actions, 0.0)
 
     def _counted_clip(self, actions: np.ndarray) -> np.ndarray:
         """The agent's actions clipped to +-1, each system's clip counted (``info["clipped_actions"]``)."""

@@ -22,7 +22,7 @@ from cprd_gym.physics.kernel import E_POS, OBS_FIELDS
 from cprd_gym.task.guard import ENGAGE_LIMIT
 from cprd_gym.task.scenarios import SCENARIOS, Randomization, Scenario
 
-ACTION_MODES = ("cartesian", "integral", "setpoint", "voltage")
+ACTION_MODES = ("cartesian", "integral", "integral_setpoint", "setpoint", "voltage")
 INTEGRAL_MAPS = ("linear", "log")
 INTEGRAL_AXES = ("independent", "shared")
 REWARD_MODES = ("tracking", "pd_relative")
@@ -104,8 +104,10 @@ class TaskConfig:
     :param agent_period: seconds per agent step; a whole multiple of the physics dt.
     :param action_mode: ``"cartesian"`` (the action is the rate of an offset dp of the Cartesian
         reference; the PD's motor-angle reference gets J_model(p^o) dp, first order in dp),
-        ``"integral"`` (see ``integral_gain``), ``"setpoint"`` (residual added to the PD's motor-angle
-        reference) or ``"voltage"`` (residual added to the PD's voltage before saturation).
+        ``"integral"`` (see ``integral_gain``), ``"integral_setpoint"`` (a fixed integral loop of gain
+        ``integral_gain`` as ``integral`` mode's, and the action a ``setpoint`` residual on top; see
+        ``integral_guard``), ``"setpoint"`` (residual added to the PD's motor-angle reference) or
+        ``"voltage"`` (residual added to the PD's voltage before saturation).
     :param setpoint_bound: bound of the setpoint residual per motor [rad] (None: the scenario's).
     :param voltage_bound: bound of the voltage residual [V].
     :param residual_smoothing: time constant of the first-order filter between the agent's action
@@ -120,7 +122,8 @@ class TaskConfig:
         the same offset bound and Jacobian map as ``cartesian``. The gain is never negative, so no
         action, however far outside the training distribution, turns the outer loop into positive
         feedback (measured: with a signed gain, PPO trained on CPRD-v0 answered Paper1 with negative
-        gains, 73x PD's error).
+        gains, 73x PD's error). In ``integral_setpoint`` mode: the loop's fixed gain [1/s], whatever the
+        action (the integral mode's other arguments do not apply).
     :param integral_map: how the ``integral`` mode maps an action to a gain: ``"linear"``
         (k = integral_gain * max(a, 0), above) or ``"log"`` (k = integral_gain * exp(3.0 (a - 1)), from
         integral_gain / 400 at a = -1 through integral_gain / 20 at a = 0 to integral_gain at a = 1:
@@ -134,8 +137,8 @@ class TaskConfig:
         (integral_gain - integral_base_gain) * a for a >= 0, so a zero action is the classical
         PD(+FF)+I loop of that gain (guarded with ``integral_guard``) and a = -1 switches it off; 0 (the
         default) keeps the map above. Excludes ``integral_dead_zone``.
-    :param integral_period: sampling period of the ``integral`` mode's loop [s]; None: the agent
-        period. With a shorter one the agent still chooses the gain once per agent period, and the
+    :param integral_period: sampling period of the ``integral`` (and ``integral_setpoint``) mode's loop [s];
+        None: the agent period. With a shorter one the agent still chooses the gain once per agent period, and the
         loop integrates the camera error sampled every ``integral_period`` under that gain (each
         sample with its own sensor noise), as a rig's inner loop at the camera rate would; a fixed
         action a is then exactly the classical PD(+FF)+I loop of gain integral_gain * a at that rate.
@@ -144,8 +147,9 @@ class TaskConfig:
     :param integral_guard: hold the ``integral`` mode's loop (gain 0, its offset kept), whatever the action,
         until the low-passed camera error has exceeded ``integral_engage_limit`` (2 mm) once, and while the
         camera sees sway (its velocity disagrees with the encoders' by more than 3 cm/s RMS) or the motors
-        have saturated recently (``cprd_gym.task.guard``); needs ``integral_map="linear"``. The other action
-        modes ignore it.
+        have saturated recently (``cprd_gym.task.guard``); needs ``integral_map="linear"``. In
+        ``integral_setpoint`` mode the guard holds the fixed loop the same way, and the residual action is
+        zero until the latch has engaged. The other action modes ignore it.
     :param integral_engage_limit: the guard's latch [m]: the loop stays held until the camera error,
         low-passed over 0.5 s, has exceeded this on some axis (``cprd_gym.task.guard.ENGAGE_LIMIT``, 2 mm,
         by default); > 0. Only with ``integral_guard``.
@@ -363,7 +367,7 @@ def integral_slices(integral_period: object, agent_period: float, n_sub: int, ac
         return 1
     if not is_finite_number(integral_period) or integral_period <= 0:
         raise ValueError(f"integral_period must be None or a number > 0 s, got {integral_period!r}")
-    if action_mode != "integral":  # the other modes have no integral loop (a registered formulation may carry it)
+    if action_mode not in ("integral", "integral_setpoint"):  # the others have no loop (a formulation may carry it)
         return 1
     slices = round(agent_period / integral_period)
     if slices < 1 or abs(slices * integral_period - agent_period) > 1e-9 * agent_period or n_sub % slices:

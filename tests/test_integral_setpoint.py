@@ -1,0 +1,90 @@
+"""The ``integral_setpoint`` action mode: a fixed guarded integral loop with a learned residual on top (C15)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import cprd_gym  # noqa: F401 - registers the env ids
+from cprd_gym.physics.kernel import OBS_FIELDS
+from cprd_gym.task.batch import TaskBatch
+from cprd_gym.task.formulation import DEFAULT_FORMULATION, GAIN_FORMULATION
+
+# the loop of gain 7 /s in the integral mode: integral_gain 7 at action 1 (0.7 x 10 would differ in the last bit)
+GAIN_LOOP = {**GAIN_FORMULATION, "observe": "full", "integral_gain": 7.0}
+RESIDUAL_AT = sum(f[1] for f in OBS_FIELDS[: [f[0] for f in OBS_FIELDS].index("residual")])
+
+
+def rollout(env_id: str, kwargs: dict, action: float, steps: int | None = None, seed: int = 3):
+    env = gym.make(env_id, **kwargs)
+    env.reset(seed=seed)
+    rows, done = [], False
+    while not done and (steps is None or len(rows) < steps):
+        obs, _, terminated, truncated, info = env.step(np.full(3, action, np.float32))
+        task = env.unwrapped.task
+        rows.append((obs, info, task.guard.engaged[0] if task.guard is not None else None))
+        done = terminated or truncated
+    return rows
+
+
+@pytest.mark.parametrize("env_id", ["CPRD-v0", "CPRD-Saturating-v0"])
+def test_zero_action_is_the_guarded_loop_bit_for_bit(env_id):
+    """The default formulation's zero action runs the same loop as the integral mode at gain 7: every
+    observed field but ``residual`` (there the loop's offset, here the zero residual) and the tracking
+    statistics are identical; CPRD-v0 engages the loop, CPRD-Saturating-v0's guard holds it."""
+    new = rollout(env_id, DEFAULT_FORMULATION, 0.0)
+    old = rollout(env_id, GAIN_LOOP, 1.0)
+    assert len(new) == len(old)
+    keep = np.r_[0:RESIDUAL_AT, RESIDUAL_AT + 3 : len(new[0][0])]
+    for (obs_n, info_n, _), (obs_o, info_o, _) in zip(new, old, strict=True):
+        np.testing.assert_array_equal(obs_n[keep], obs_o[keep])
+        assert not obs_n[RESIDUAL_AT : RESIDUAL_AT + 3].any()
+        for key in ("tracking_error", "max_error", "saturation_fraction", "integral_guard_holding"):
+            assert np.array_equal(info_n[key], info_o[key]), key
+    holding = [info["integral_guard_holding"] for _, info, _ in new]
+    assert (not all(holding)) if env_id == "CPRD-v0" else all(holding[-20:])
+
+
+def test_the_residual_waits_for_the_latch_and_then_acts():
+    """Before the guard's latch engages any action is the zero action (CPRD-Paper1-v0 never engages: the
+    whole episode is the loop's); once it has (CPRD-v0's calibration bias), the residual is applied."""
+    assert [e for *_, e in rollout("CPRD-Paper1-v0", DEFAULT_FORMULATION, 0.0)] == [False] * 80
+    zero = rollout("CPRD-Paper1-v0", DEFAULT_FORMULATION, 0.0)
+    full = rollout("CPRD-Paper1-v0", DEFAULT_FORMULATION, 1.0)
+    assert all(np.array_equal(a[0], b[0]) for a, b in zip(zero, full, strict=True))
+    pushed = rollout("CPRD-v0", DEFAULT_FORMULATION, 1.0, steps=160)
+    engaged = [e for *_, e in pushed]
+    first = engaged.index(True)
+    assert first > 0 and all(engaged[first:])
+    residuals = np.array([obs[RESIDUAL_AT : RESIDUAL_AT + 3] for obs, *_ in pushed])
+    assert not residuals[:first].any() and residuals[-1].min() > 0.5  # filtered towards the action 1
+
+
+def test_without_the_guard_the_residual_and_the_loop_act_from_the_first_step():
+    kwargs = {**DEFAULT_FORMULATION, "integral_guard": False}
+    ((obs, *_),) = rollout("CPRD-v0", kwargs, 1.0, steps=1)
+    assert obs[RESIDUAL_AT : RESIDUAL_AT + 3].min() > 0
+    task = TaskBatch("default", 2, **kwargs)
+    assert task.guard is None and np.array_equal(task.bound, np.full(3, 0.05))
+    task.reset_one(0, np.random.default_rng(0))
+    task.reset_one(1, np.random.default_rng(1))
+    task.step(np.zeros((2, 3)))
+    assert np.array_equal(task.loop_gain, [7.0, 7.0]) and np.abs(task.offset[:2]).max() > 0
+
+
+def test_the_eval_callbacks_pd_level_is_the_pd_alone_under_the_default_formulation():
+    """``agents.callbacks.classical_levels`` evaluates PD in the agent's formulation; there a zero action runs
+    the guarded loop, so its PD level must switch the loop off (on CPRD-v0, where the loop engages)."""
+    from agents.callbacks import classical_levels
+    from cprd_gym.envs.vector import make_sb3_vec_env
+
+    def levels(kwargs: dict) -> dict[str, float]:
+        env = make_sb3_vec_env("CPRD-v0", 1, seed=5, fixed_episodes=True, **kwargs)
+        return classical_levels(env, kwargs, 1)
+
+    plain, default = levels({"agent_period": 0.05}), levels(dict(DEFAULT_FORMULATION))
+    assert default["PD"] == pytest.approx(plain["PD"], rel=1e-12)
+    loop = rollout("CPRD-v0", {**DEFAULT_FORMULATION, "feedforward": False}, 0.0, seed=5)
+    loop_rmse = 1e3 * np.sqrt(np.mean([info["tracking_error"] ** 2 for _, info, _ in loop]))
+    assert loop_rmse < 0.5 * default["PD"]  # what the level was before: the loop, not PD
