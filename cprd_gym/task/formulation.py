@@ -37,6 +37,7 @@ GAIN_FORMULATION: dict[str, Any] = {
     "observe": "errors_context",
     "agent_period": 0.05,
     "integral_period": 0.01,
+    "integral_gain": 10.0,  # the env's default, stated: gymnasium.make(<a -Gain id>, **GAIN_FORMULATION) overrides 7
     "integral_guard": True,
     "integral_axes": "shared",
     "feedforward": True,

@@ -8,9 +8,11 @@ exactly the change the test exists to catch. Say in the commit why the episodes 
 What is recorded (each array compared as float64 with ``np.array_equal``, through a 64-bit digest of
 its values, on a machine of the kind that wrote the file; every array is also stored whole):
 
-- the default training formulation's task ids (``cprd_gym.task.formulation.TASK_IDS``: integral mode,
-  10 ms loop under the guard, ``errors_context``) x randomisation on/off, through ``gymnasium.make``, for
-  an episode long enough for the guard to release the loop (added 2026-12-18);
+- the default training formulation's task ids (``cprd_gym.task.formulation.TASK_IDS``) x randomisation
+  on/off, through ``gymnasium.make``, for an episode long enough for the guard to release the loop: with
+  ``GAIN_FORMULATION`` (integral mode, 10 ms loop under the guard, ``errors_context``; added 2026-12-18,
+  under ``default_formulation``) and with the registered one (C15, ``integral_setpoint`` mode; added
+  2026-12-18 with it, under ``c15_formulation``);
 - every registered CPR-D id x action mode x randomisation on/off, through ``gymnasium.make`` (with
   its default wrappers), ``gymnasium.make_vec`` (the native vector env, with autoresets) and
   :class:`cprd_gym.envs.sb3.CPRDSB3VecEnv` (same-step resets): observations, rewards, reward terms and
@@ -37,11 +39,11 @@ from cprd_gym.experiments.paper import run_example
 from cprd_gym.physics.disturbances import Disturbance
 from cprd_gym.physics.simulator import ControllerConfig, simulate
 from cprd_gym.physics.trajectory import paper_line
-from cprd_gym.task.formulation import TASK_IDS
+from cprd_gym.task.formulation import GAIN_FORMULATION, TASK_IDS
 from cprd_gym.task.scenarios import SCENARIOS
 
 GOLDEN = Path(__file__).with_name("episodes.npz")
-MODES = ("cartesian", "integral", "setpoint", "voltage")
+MODES = ("cartesian", "integral", "setpoint", "voltage", "integral_setpoint")  # appended: the seeds of the others stay
 SINGLE_STEPS = (12, 8)  # two episodes: reset(seed), 12 steps, reset(), 8 steps
 FORMULATION_STEPS = (80, 8)  # 4 s at 50 ms: the guard releases CPRD-v0's loop after 1.7-3 s
 VECTOR_ENVS, VECTOR_STEPS, VECTOR_EPISODE = 2, 14, 6  # short episodes, so autoresets happen
@@ -77,10 +79,17 @@ def _stack(tag: str, series: dict[str, list], record: dict[str, np.ndarray]) -> 
 
 
 def single_env(
-    env_id: str, mode: str | None, randomize: bool, seed: int, episode_steps: tuple[int, ...] = SINGLE_STEPS
+    env_id: str,
+    mode: str | None,
+    randomize: bool,
+    seed: int,
+    episode_steps: tuple[int, ...] = SINGLE_STEPS,
+    formulation: dict | None = None,
 ) -> dict[str, list]:
-    """Seeded episodes through ``gymnasium.make``; ``mode`` None keeps the id's own formulation."""
-    env = gym.make(env_id, randomize=randomize, **({} if mode is None else {"action_mode": mode}))
+    """Seeded episodes through ``gymnasium.make``; ``mode`` None keeps the id's own formulation, or
+    ``formulation`` (env arguments) replaces it."""
+    kwargs = dict(formulation or {}) | ({} if mode is None else {"action_mode": mode})
+    env = gym.make(env_id, randomize=randomize, **kwargs)
     rng = np.random.default_rng(seed)
     series: dict[str, list] = {}
     for episode, steps in enumerate(episode_steps):
@@ -177,8 +186,13 @@ def episodes() -> dict[str, np.ndarray]:
                 _stack(f"sb3/{key}", sb3_vec_env(env_id, mode, randomize, seed), record)
     for index, task_id in enumerate(sorted(TASK_IDS)):
         for randomize in (False, True):
-            series = single_env(task_id, None, randomize, 500_000 + 10 * index + int(randomize), FORMULATION_STEPS)
+            seed = 500_000 + 10 * index + int(randomize)
+            # the formulation registered until 2026-12-18 (C13), under the key it was recorded with
+            series = single_env(task_id, None, randomize, seed, FORMULATION_STEPS, GAIN_FORMULATION)
             _stack(f"make/{task_id}/default_formulation/randomize={randomize}", series, record)
+            # the formulation registered since 2026-12-18 (C15, integral_setpoint mode)
+            series = single_env(task_id, None, randomize, seed, FORMULATION_STEPS)
+            _stack(f"make/{task_id}/c15_formulation/randomize={randomize}", series, record)
     for n in (1, 2):
         _log_record(f"example/{n}", run_example(n), EXAMPLE_THIN, record)
     for index, (name, scenario) in enumerate(sorted(SCENARIOS.items())):
