@@ -12,8 +12,8 @@ every agent period, the rig does what the env does (``cprd_gym.physics.kernel.ob
 3. the policy: ``action = session.run(None, {"observation": obs[None]})[0][0]``;
 4. :class:`Guard` (models trained with ``integral_guard=True``): the action of a held loop becomes 0 (-1 with
    a base gain: gain 0 either way; the same filters as the env's, :mod:`cprd_gym.task.guard`, on the rig's
-   samples); in ``integral_setpoint`` mode the residual action is 0 until the guard's latch has engaged,
-   and a held loop's gain is 0 (``ResidualLoop.step(..., loop_held=guard.holding)``);
+   samples); in ``integral_setpoint`` mode the residual action is 0 except where the latch has engaged and
+   the guard holds the loop, and a held loop's gain is 0 (``ResidualLoop.step(..., loop_held=guard.holding)``);
 5. :class:`ResidualLoop`: the action drives the residual the PD gets over the next period, as in the
    env: ``integral`` and ``cartesian`` modes integrate a Cartesian offset dp of the reference (the PD's
    motor-angle reference gets J_model(p_ref) dp, ramped linearly across the period), ``setpoint`` a
@@ -317,10 +317,11 @@ class Guard:
 
     def gate(self, action: np.ndarray) -> np.ndarray:
         """The action the loop gets: in ``integral`` mode the action of gain 0 while held, else the
-        policy's; in ``integral_setpoint`` mode 0 until the latch has engaged (the loop itself is held
-        through ``ResidualLoop.step(..., loop_held=self.holding)``)."""
+        policy's; in ``integral_setpoint`` mode the policy's where the latch has engaged and the loop is
+        held, else 0 (the loop itself is held through ``ResidualLoop.step(..., loop_held=self.holding)``)."""
         if self.fixed_loop:
-            return np.asarray(action, dtype=np.float64).reshape(3) if self.engaged else np.zeros(3)
+            acting = self.engaged and self.holding
+            return np.asarray(action, dtype=np.float64).reshape(3) if acting else np.zeros(3)
         if self.holding:
             return np.full(3, self.filters.off_action)
         return np.asarray(action, dtype=np.float64).reshape(3)

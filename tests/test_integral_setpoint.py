@@ -46,19 +46,24 @@ def test_zero_action_is_the_guarded_loop_bit_for_bit(env_id):
     assert (not all(holding)) if env_id == "CPRD-v0" else all(holding[-20:])
 
 
-def test_the_residual_waits_for_the_latch_and_then_acts():
-    """Before the guard's latch engages any action is the zero action (CPRD-Paper1-v0 never engages: the
-    whole episode is the loop's); once it has (CPRD-v0's calibration bias), the residual is applied."""
-    assert [e for *_, e in rollout("CPRD-Paper1-v0", DEFAULT_FORMULATION, 0.0)] == [False] * 80
-    zero = rollout("CPRD-Paper1-v0", DEFAULT_FORMULATION, 0.0)
-    full = rollout("CPRD-Paper1-v0", DEFAULT_FORMULATION, 1.0)
-    assert all(np.array_equal(a[0], b[0]) for a, b in zip(zero, full, strict=True))
-    pushed = rollout("CPRD-v0", DEFAULT_FORMULATION, 1.0, steps=160)
-    engaged = [e for *_, e in pushed]
-    first = engaged.index(True)
-    assert first > 0 and all(engaged[first:])
-    residuals = np.array([obs[RESIDUAL_AT : RESIDUAL_AT + 3] for obs, *_ in pushed])
-    assert not residuals[:first].any() and residuals[-1].min() > 0.5  # filtered towards the action 1
+def test_the_residual_acts_only_where_the_latch_has_engaged_and_the_guard_holds_the_loop():
+    """Where the loop would hurt (sway, saturation) the residual acts instead; elsewhere any action is the
+    zero action: CPRD-Paper1-v0 never engages the latch, CPRD-v0's loop is released once it has (its
+    calibration bias), and CPRD-Elastic-v0's sway holds the loop after the latch engaged."""
+    for env_id, steps in (("CPRD-Paper1-v0", None), ("CPRD-v0", 120)):
+        zero = rollout(env_id, DEFAULT_FORMULATION, 0.0, steps)
+        full = rollout(env_id, DEFAULT_FORMULATION, 1.0, steps)
+        assert all(np.array_equal(a[0], b[0]) for a, b in zip(zero, full, strict=True)), env_id
+    assert any(e for *_, e in full) and not any(e for *_, e in rollout("CPRD-Paper1-v0", DEFAULT_FORMULATION, 0.0))
+    env = gym.make("CPRD-Elastic-v0", **DEFAULT_FORMULATION)
+    env.reset(seed=3)
+    task, acting, residuals = env.unwrapped.task, [], []
+    for _ in range(100):
+        acting.append(bool(task.guard.engaged[0] and task.guard.holding[0]))  # decided before the step
+        obs, *_ = env.step(np.ones(3, np.float32))
+        residuals.append(obs[RESIDUAL_AT : RESIDUAL_AT + 3].copy())
+    first = acting.index(True)
+    assert first > 0 and not np.any(residuals[:first]) and residuals[first].min() > 0.5  # filtered towards 1
 
 
 def test_without_the_guard_the_residual_and_the_loop_act_from_the_first_step():

@@ -363,24 +363,29 @@ def test_rig_guard_gates_the_loop_as_the_env_does(scenario, integral_period, bas
             Controller("x", PDPolicy(), {**kwargs, "integral_guard": False}), scenario).items()}))  # fmt: skip
 
 
-def test_rig_runs_the_fixed_loop_and_the_residual_of_the_integral_setpoint_mode():
-    """The default formulation's mode on noisy CPRD-v0 (one loop sample per decision): the rig's guard zeroes
-    the residual until its latch engages and holds the loop where the env's does; residual, loop offset
-    and ramp stay the env's."""
+@pytest.mark.parametrize("scenario", ["CPRD-v0", "CPRD-Elastic-v0"])
+def test_rig_runs_the_fixed_loop_and_the_residual_of_the_integral_setpoint_mode(scenario):
+    """The default formulation's mode with one loop sample per decision, on noisy scenarios: the rig's guard
+    holds the loop and gates the residual where the env's does (CPRD-v0: the loop released once the latch
+    engaged, the residual off; CPRD-Elastic-v0: the loop held by the sway, the residual acting); residual,
+    loop offset and ramp stay the env's."""
     from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
     kwargs = {**DEFAULT_FORMULATION, "integral_period": None}
-    meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), "CPRD-v0")
+    meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), scenario)
     spec = rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in meta.items()})
     assert spec.action_mode == "integral_setpoint" and meta["action"]["bound_unit"] == "rad"
-    env = gym.make("CPRD-v0", **kwargs)
+    env = gym.make(scenario, **kwargs)
     env.unwrapped.task.max_steps = 120
     rng = np.random.default_rng(4)
-    held = drive(env, rig.ResidualLoop(spec), spec, lambda obs: rng.uniform(-1.0, 1.0, 3), seed=1,
+    held = drive(env, rig.ResidualLoop(spec), spec, lambda obs: rng.uniform(-1.0, 1.0, 3), seed=3,
                  guard=rig.Guard(spec))  # fmt: skip
     task = env.unwrapped.task
-    assert held[0] and not all(held) and task.guard.engaged[0]
-    assert np.abs(task.residual[0]).max() > 1e-3 and np.abs(task.offset[0]).max() > 1e-4
+    assert held[0] and task.guard.engaged[0]
+    if scenario == "CPRD-v0":
+        assert not all(held) and np.abs(task.offset[0]).max() > 1e-4 and not task.residual[0].any()
+    else:
+        assert np.mean(held) > 0.5 and np.abs(task.residual[0]).max() > 1e-3
 
 
 def test_rig_loop_and_context_filter_reproduce_the_default_formulation():
