@@ -320,7 +320,7 @@ class Guard:
         policy's; in ``integral_setpoint`` mode the policy's where the latch has engaged and the loop is
         held, else 0 (the loop itself is held through ``ResidualLoop.step(..., loop_held=self.holding)``)."""
         if self.fixed_loop:
-            acting = self.engaged and self.holding
+            acting = self.engaged and bool(self.filters.saturating[0])
             return np.asarray(action, dtype=np.float64).reshape(3) if acting else np.zeros(3)
         if self.holding:
             return np.full(3, self.filters.off_action)

@@ -46,20 +46,21 @@ def test_zero_action_is_the_guarded_loop_bit_for_bit(env_id):
     assert (not all(holding)) if env_id == "CPRD-v0" else all(holding[-20:])
 
 
-def test_the_residual_acts_only_where_the_latch_has_engaged_and_the_guard_holds_the_loop():
-    """Where the loop would hurt (sway, saturation) the residual acts instead; elsewhere any action is the
+def test_the_residual_acts_only_where_the_latch_has_engaged_and_the_motors_saturated():
+    """Where the guard holds the loop for saturation the residual acts instead; elsewhere any action is the
     zero action: CPRD-Paper1-v0 never engages the latch, CPRD-v0's loop is released once it has (its
-    calibration bias), and CPRD-Elastic-v0's sway holds the loop after the latch engaged."""
-    for env_id, steps in (("CPRD-Paper1-v0", None), ("CPRD-v0", 120)):
+    calibration bias), CPRD-Elastic-v0's sway holds the loop without saturation (seed 3); on
+    CPRD-Paper2-v0 the motors saturate as the loop starts on its 0.6 m bias."""
+    for env_id, steps in (("CPRD-Paper1-v0", None), ("CPRD-v0", 120), ("CPRD-Elastic-v0", 120)):
         zero = rollout(env_id, DEFAULT_FORMULATION, 0.0, steps)
         full = rollout(env_id, DEFAULT_FORMULATION, 1.0, steps)
         assert all(np.array_equal(a[0], b[0]) for a, b in zip(zero, full, strict=True)), env_id
-    assert any(e for *_, e in full) and not any(e for *_, e in rollout("CPRD-Paper1-v0", DEFAULT_FORMULATION, 0.0))
-    env = gym.make("CPRD-Elastic-v0", **DEFAULT_FORMULATION)
-    env.reset(seed=3)
+        assert any(e for *_, e in full) == (env_id != "CPRD-Paper1-v0")  # the latch engaged
+    env = gym.make("CPRD-Paper2-v0", **DEFAULT_FORMULATION)
+    env.reset(seed=0)
     task, acting, residuals = env.unwrapped.task, [], []
-    for _ in range(100):
-        acting.append(bool(task.guard.engaged[0] and task.guard.holding[0]))  # decided before the step
+    for _ in range(80):
+        acting.append(bool(task.guard.engaged[0] and task.guard.saturating[0]))  # decided before the step
         obs, *_ = env.step(np.ones(3, np.float32))
         residuals.append(obs[RESIDUAL_AT : RESIDUAL_AT + 3].copy())
     first = acting.index(True)

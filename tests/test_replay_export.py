@@ -292,7 +292,8 @@ def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int, cam
         else:  # the ramp's start accumulates rounding over the episode: to its size
             size = max(1.0, float(np.abs(task.dth[0]).max()))
             np.testing.assert_allclose(loop.ramp_start, task.dth[0], atol=1e-8 * size, rtol=0)
-            np.testing.assert_allclose(loop.ramp_rate, task.dth_rate[0], atol=1e-7, rtol=0)
+            # the start's 1e-8 over a 50 ms ramp (the rig's loop reads the float32 observation's error)
+            np.testing.assert_allclose(loop.ramp_rate, task.dth_rate[0], atol=2e-7 * size, rtol=0)
     return held
 
 
@@ -363,11 +364,11 @@ def test_rig_guard_gates_the_loop_as_the_env_does(scenario, integral_period, bas
             Controller("x", PDPolicy(), {**kwargs, "integral_guard": False}), scenario).items()}))  # fmt: skip
 
 
-@pytest.mark.parametrize("scenario", ["CPRD-v0", "CPRD-Elastic-v0"])
+@pytest.mark.parametrize("scenario", ["CPRD-v0", "CPRD-Paper2-v0"])
 def test_rig_runs_the_fixed_loop_and_the_residual_of_the_integral_setpoint_mode(scenario):
-    """The default formulation's mode with one loop sample per decision, on noisy scenarios: the rig's guard
-    holds the loop and gates the residual where the env's does (CPRD-v0: the loop released once the latch
-    engaged, the residual off; CPRD-Elastic-v0: the loop held by the sway, the residual acting); residual,
+    """The default formulation's mode with one loop sample per decision: the rig's guard holds the loop and
+    gates the residual where the env's does (noisy CPRD-v0: the loop released once the latch engaged, the
+    residual off; CPRD-Paper2-v0: the residual acting while the motors saturate, then the loop); residual,
     loop offset and ramp stay the env's."""
     from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
@@ -385,7 +386,7 @@ def test_rig_runs_the_fixed_loop_and_the_residual_of_the_integral_setpoint_mode(
     if scenario == "CPRD-v0":
         assert not all(held) and np.abs(task.offset[0]).max() > 1e-4 and not task.residual[0].any()
     else:
-        assert np.mean(held) > 0.5 and np.abs(task.residual[0]).max() > 1e-3
+        assert not all(held) and np.abs(task.offset[0]).max() > 1e-3 and np.abs(task.residual[0]).max() > 1e-3
 
 
 def test_rig_loop_and_context_filter_reproduce_the_default_formulation():

@@ -368,14 +368,13 @@ class TaskBatch:
 
     def _fixed_loop_actions(self, actions: np.ndarray) -> np.ndarray:
         """``integral_setpoint`` mode: the loop's gain this period (``integral_gain``, 0 where the guard holds
-        the loop) and the residual actions, zero except where the guard's latch has engaged and it holds
-        the loop (sway or saturation: where the loop would hurt, the residual acts instead)."""
+        the loop) and the residual actions, zero except where the guard's latch has engaged and the motors
+        saturated recently (where the guard holds the loop for saturation, the residual acts instead)."""
         if self.guard is None:
             self.loop_gain[:] = self.integral_gain
             return actions
-        holding = self.guard.holding
-        self.loop_gain[:] = np.where(holding, 0.0, self.integral_gain)
-        return np.where((self.guard.engaged & holding)[:, None], actions, 0.0)
+        self.loop_gain[:] = np.where(self.guard.holding, 0.0, self.integral_gain)
+        return np.where((self.guard.engaged & self.guard.saturating)[:, None], actions, 0.0)
 
     def _counted_clip(self, actions: np.ndarray) -> np.ndarray:
         """The agent's actions clipped to +-1, each system's clip counted (``info["clipped_actions"]``)."""

@@ -121,10 +121,14 @@ class IntegralGuard:
         return np.sqrt(self.sway_sq.max(axis=1))
 
     @property
+    def saturating(self) -> np.ndarray:
+        """Per system, whether the motors saturated recently (and the bias is not large enough to override it)."""
+        return (self.saturation > SATURATION_LIMIT) & (np.abs(self.bias).max(axis=1) <= BIAS_OVERRIDE)
+
+    @property
     def holding(self) -> np.ndarray:
         """Per system, whether the integral loop is held now."""
-        saturating = (self.saturation > SATURATION_LIMIT) & (np.abs(self.bias).max(axis=1) <= BIAS_OVERRIDE)
-        return ~self.engaged | (self.sway > SWAY_LIMIT) | saturating
+        return ~self.engaged | (self.sway > SWAY_LIMIT) | self.saturating
 
     def gate(self, actions: np.ndarray) -> np.ndarray:
         """The actions with the held systems' set to ``off_action`` (gain 0 in the ``integral`` mode's linear map)."""
