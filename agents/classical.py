@@ -61,21 +61,24 @@ class ConstantAction:
         return np.full(3, self.action, dtype=np.float32), state
 
 
-# The guarded loop at a constant gain, the default formulation's zero action (integral_setpoint mode: the
-# fixed loop under the runtime guard, cprd_gym.task.guard, and no residual). A reference row beside the
-# ladder, not a bar: its guard was designed in this project and chosen on validation seeds. Until
-# 2026-12-18 (C13) it was the integral mode's action 0.7 under integral_gain 10: the same loop, k = 7 /s.
-def guarded_reference(gain: float | None = None) -> Controller:
-    """The default formulation's zero action, ``guarded PD+FF+I k=7`` (the benchmark's reference row,
-    ``kind="reference"``); with ``gain`` [1/s] the same loop at that gain."""
+# The guarded loop at a constant gain: the default formulation (integral action under the runtime
+# guard, cprd_gym.task.guard) with its action fixed at 0.7 (k = 7 /s). A reference row beside the
+# ladder, not a bar: its guard was designed in this project and chosen on validation seeds.
+GUARDED_REFERENCE_ACTION = 0.7
+
+
+def guarded_reference(action: float = GUARDED_REFERENCE_ACTION) -> Controller:
+    """The guarded loop at the constant ``action`` (``guarded PD+FF+I k=7`` by default: the benchmark's
+    reference row, ``kind="reference"``)."""
     from cprd_gym.task.config import TaskConfig
     from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
     from .evaluation import Controller
 
-    kwargs = dict(DEFAULT_FORMULATION) | ({} if gain is None else {"integral_gain": float(gain)})
-    gain = TaskConfig.from_kwargs(kwargs).integral_gain
-    return Controller(f"guarded PD+FF+I k={gain:g}", ConstantAction(0.0), kwargs, kind="reference")
+    gain = TaskConfig.from_kwargs(DEFAULT_FORMULATION).integral_gain * action
+    return Controller(
+        f"guarded PD+FF+I k={gain:g}", ConstantAction(action), dict(DEFAULT_FORMULATION), kind="reference"
+    )
 
 
 def label(kind: str, gain: float | None = None) -> str:

@@ -39,7 +39,7 @@ ACTION_MEANING = {
     "integral_setpoint": "motor-angle residual / bound, filtered with alpha per period, added to theta^o [rad], "
     "beside a fixed integral loop on the measured Cartesian error: d(dp)/dt = -integral_gain e (0 while the guard "
     "holds it), |dp| <= offset_bound [m], sampled every integral_period [s]; theta^o gets J_d(p_ref) dp + residual; "
-    "with the guard the residual is 0 until its latch has engaged",
+    "with the guard the residual is 0 except where its latch has engaged and the motors saturated recently",
     "voltage": "voltage residual / bound, filtered with alpha per period, added to the PD's voltage before "
     "saturation [V]",
 }

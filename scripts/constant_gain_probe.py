@@ -1,4 +1,4 @@
-"""Constant actions through the gain formulation (C13's) on CPRD-v0: return, RMSE and the guard's latch.
+"""Constant actions through the default formulation on CPRD-v0: return, RMSE and the guard's latch.
 
 ``python scripts/constant_gain_probe.py [--episodes 6]`` runs, on the validation seeds 1 000 000 + i,
 each constant action a (gain 10 a /s) for whole episodes and prints the mean return (the training
@@ -16,14 +16,14 @@ import numpy as np
 import cprd_gym  # noqa: F401 - registers the env ids
 from agents.evaluation import VALIDATION_SEED0
 from cprd_gym.physics.kernel import AUX, STATE
-from cprd_gym.task.formulation import GAIN_FORMULATION
+from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
 ACTIONS = (0.0, 0.2, 0.3, 0.5, 0.7, 1.0)
 
 
 def episode(action: float, seed: int) -> tuple[float, float, int]:
     """(return, mean squared position error [m^2], steps held before the first release)."""
-    env = gym.make("CPRD-v0", **GAIN_FORMULATION)
+    env = gym.make("CPRD-v0", **DEFAULT_FORMULATION)
     env.reset(seed=seed)
     task = env.unwrapped.task
     total, errors, held, released, done = 0.0, [], 0, False, False

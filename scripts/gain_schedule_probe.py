@@ -1,10 +1,10 @@
 """Can a gain schedule beat the best constant gain on CPRD-v0? A two-level schedule on the reference speed.
 
 ``python scripts/gain_schedule_probe.py [--episodes 10]`` runs, on the validation seeds 1 000 000 + i,
-the gain formulation (the default until 2026-12-18) without its guard (the 10 ms integral loop on
-PD + u^o, action = gain / integral_gain) with the gain ``k_move`` while the reference moves faster than
-2 cm/s and ``k_hold`` otherwise (the calibration bias changes while the carrier moves), and prints RMSE /
-PD + u^o's for each pair, constant gains included (PD + u^o is gain 0). README: "What was tried on 2026-12-17".
+the default formulation without its guard (the 10 ms integral loop on PD + u^o, action = gain / integral_gain)
+with the gain ``k_move`` while the reference moves faster than 2 cm/s and ``k_hold`` otherwise (the
+calibration bias changes while the carrier moves), and prints RMSE / PD + u^o's for each pair, constant gains
+included (PD + u^o is gain 0). README: "What was tried on 2026-12-17".
 """
 
 from __future__ import annotations
@@ -18,11 +18,11 @@ import cprd_gym  # noqa: F401 - registers the env ids
 from agents.evaluation import VALIDATION_SEED0
 from cprd_gym.physics import kernel as K
 from cprd_gym.task.config import TaskConfig
-from cprd_gym.task.formulation import GAIN_FORMULATION
+from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
 MOVING = 0.02  # [m/s]
 PAIRS = ((7, 7), (5, 5), (10, 10), (10, 5), (10, 3), (10, 7), (7, 3), (7, 5), (5, 7), (3, 7), (7, 10))
-UNGUARDED = dict(GAIN_FORMULATION, observe="full", integral_guard=False)
+UNGUARDED = dict(DEFAULT_FORMULATION, observe="full", integral_guard=False)
 FULL_GAIN = TaskConfig.from_kwargs(UNGUARDED).integral_gain  # [1/s] at action 1
 
 

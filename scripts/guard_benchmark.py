@@ -2,11 +2,10 @@
 
 ``python scripts/guard_benchmark.py [--episodes 10] [--engage-limit MM ...] [--seeds validation]``
 evaluates, on the benchmark's seeds (3 000 000 + i; ``--seeds validation``: 1 000 000 + i, where the
-guard's limits are chosen; Paper1 and Paper2 are fixed episodes), the default formulation's zero action
-(its guarded 10 ms loop, ``integral_guard=True``) at k = 5 and 7 /s (until 2026-12-18 the ``integral``
-mode's constant actions 0.5 / 0.7: the same loops) under each latch given (``integral_engage_limit``,
-default 2 mm), and PD+FF+I with its one-tuning gain; it prints the ratio of mean RMSE to PD's per
-scenario, nominal and randomised, and the failures.
+guard's limits are chosen; Paper1 and Paper2 are fixed episodes), the ``integral`` mode of the default
+formulation with a 10 ms loop, ``integral_guard=True`` and constant actions 0.5 / 0.7 (k = 5 / 7 /s)
+under each latch given (``integral_engage_limit``, default 2 mm), and PD+FF+I with its one-tuning gain;
+it prints the ratio of mean RMSE to PD's per scenario, nominal and randomised, and the failures.
 README: "What was tried on 2026-12-16, second part" and "What was tried on 2026-12-18".
 """
 
@@ -32,7 +31,7 @@ def controllers(randomize: bool, latches: list[float]) -> tuple[Controller, dict
     others = {}
     for latch in latches:
         suffix = "" if latch == ENGAGE_LIMIT else f" latch {1e3 * latch:g} mm"
-        for c in (guarded_reference(k) for k in (5.0, 7.0)):
+        for c in (guarded_reference(a) for a in (0.5, 0.7)):
             kwargs = {**c.env_kwargs, "integral_engage_limit": latch, **extra}
             others[c.name + suffix] = Controller("guarded", c.policy, kwargs)
     others[bar.name] = Controller(bar.name, bar.policy, {**bar.env_kwargs, **extra})

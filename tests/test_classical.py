@@ -153,13 +153,14 @@ def test_agent_groups_score_each_seed_and_check_safety():
 
 
 def test_the_ladder_ends_with_the_guarded_reference_row_which_is_no_bar():
+    from agents.classical import GUARDED_REFERENCE_ACTION
     from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
     *ladder, reference = default_controllers()
     assert reference.kind == "reference" and reference.name == "guarded PD+FF+I k=7"
     assert reference.env_kwargs == DEFAULT_FORMULATION and all(c.kind == "classical" for c in ladder)
     action, _ = reference.policy.predict(np.zeros(30, np.float32))
-    np.testing.assert_array_equal(action, np.zeros(3, np.float32))  # the default's zero action: the loop alone
+    np.testing.assert_array_equal(action, np.float32([GUARDED_REFERENCE_ACTION] * 3))
 
 
 def test_models_under_one_label_are_numbered_seeds_and_name_clashes_are_refused(tmp_path, monkeypatch):

@@ -9,10 +9,10 @@ import pytest
 import cprd_gym  # noqa: F401 - registers the env ids
 from cprd_gym.physics.kernel import OBS_FIELDS
 from cprd_gym.task.batch import TaskBatch
-from cprd_gym.task.formulation import DEFAULT_FORMULATION, GAIN_FORMULATION
+from cprd_gym.task.formulation import DEFAULT_FORMULATION, RESIDUAL_FORMULATION
 
 # the loop of gain 7 /s in the integral mode: integral_gain 7 at action 1 (0.7 x 10 would differ in the last bit)
-GAIN_LOOP = {**GAIN_FORMULATION, "observe": "full", "integral_gain": 7.0}
+GAIN_LOOP = {**DEFAULT_FORMULATION, "observe": "full", "integral_gain": 7.0}
 RESIDUAL_AT = sum(f[1] for f in OBS_FIELDS[: [f[0] for f in OBS_FIELDS].index("residual")])
 
 
@@ -30,10 +30,10 @@ def rollout(env_id: str, kwargs: dict, action: float, steps: int | None = None, 
 
 @pytest.mark.parametrize("env_id", ["CPRD-v0", "CPRD-Saturating-v0"])
 def test_zero_action_is_the_guarded_loop_bit_for_bit(env_id):
-    """The default formulation's zero action runs the same loop as the integral mode at gain 7: every
+    """C15's zero action runs the same loop as the default (integral mode) at gain 7: every
     observed field but ``residual`` (there the loop's offset, here the zero residual) and the tracking
     statistics are identical; CPRD-v0 engages the loop, CPRD-Saturating-v0's guard holds it."""
-    new = rollout(env_id, DEFAULT_FORMULATION, 0.0)
+    new = rollout(env_id, RESIDUAL_FORMULATION, 0.0)
     old = rollout(env_id, GAIN_LOOP, 1.0)
     assert len(new) == len(old)
     keep = np.r_[0:RESIDUAL_AT, RESIDUAL_AT + 3 : len(new[0][0])]
@@ -52,11 +52,11 @@ def test_the_residual_acts_only_where_the_latch_has_engaged_and_the_motors_satur
     calibration bias), CPRD-Elastic-v0's sway holds the loop without saturation (seed 3); on
     CPRD-Paper2-v0 the motors saturate as the loop starts on its 0.6 m bias."""
     for env_id, steps in (("CPRD-Paper1-v0", None), ("CPRD-v0", 120), ("CPRD-Elastic-v0", 120)):
-        zero = rollout(env_id, DEFAULT_FORMULATION, 0.0, steps)
-        full = rollout(env_id, DEFAULT_FORMULATION, 1.0, steps)
+        zero = rollout(env_id, RESIDUAL_FORMULATION, 0.0, steps)
+        full = rollout(env_id, RESIDUAL_FORMULATION, 1.0, steps)
         assert all(np.array_equal(a[0], b[0]) for a, b in zip(zero, full, strict=True)), env_id
         assert any(e for *_, e in full) == (env_id != "CPRD-Paper1-v0")  # the latch engaged
-    env = gym.make("CPRD-Paper2-v0", **DEFAULT_FORMULATION)
+    env = gym.make("CPRD-Paper2-v0", **RESIDUAL_FORMULATION)
     env.reset(seed=0)
     task, acting, residuals = env.unwrapped.task, [], []
     for _ in range(80):
@@ -68,7 +68,7 @@ def test_the_residual_acts_only_where_the_latch_has_engaged_and_the_motors_satur
 
 
 def test_without_the_guard_the_residual_and_the_loop_act_from_the_first_step():
-    kwargs = {**DEFAULT_FORMULATION, "integral_guard": False}
+    kwargs = {**RESIDUAL_FORMULATION, "integral_guard": False}
     ((obs, *_),) = rollout("CPRD-v0", kwargs, 1.0, steps=1)
     assert obs[RESIDUAL_AT : RESIDUAL_AT + 3].min() > 0
     task = TaskBatch("default", 2, **kwargs)
@@ -80,8 +80,8 @@ def test_without_the_guard_the_residual_and_the_loop_act_from_the_first_step():
 
 
 def test_the_eval_callbacks_pd_level_is_the_pd_alone_under_the_default_formulation():
-    """``agents.callbacks.classical_levels`` evaluates PD in the agent's formulation; there a zero action runs
-    the guarded loop, so its PD level must switch the loop off (on CPRD-v0, where the loop engages)."""
+    """``agents.callbacks.classical_levels`` evaluates PD in the agent's formulation; in C15's a zero action
+    runs the guarded loop, so its PD level must switch the loop off (on CPRD-v0, where the loop engages)."""
     from agents.callbacks import classical_levels
     from cprd_gym.envs.vector import make_sb3_vec_env
 
@@ -89,8 +89,8 @@ def test_the_eval_callbacks_pd_level_is_the_pd_alone_under_the_default_formulati
         env = make_sb3_vec_env("CPRD-v0", 1, seed=5, fixed_episodes=True, **kwargs)
         return classical_levels(env, kwargs, 1)
 
-    plain, default = levels({"agent_period": 0.05}), levels(dict(DEFAULT_FORMULATION))
+    plain, default = levels({"agent_period": 0.05}), levels(dict(RESIDUAL_FORMULATION))
     assert default["PD"] == pytest.approx(plain["PD"], rel=1e-12)
-    loop = rollout("CPRD-v0", {**DEFAULT_FORMULATION, "feedforward": False}, 0.0, seed=5)
+    loop = rollout("CPRD-v0", {**RESIDUAL_FORMULATION, "feedforward": False}, 0.0, seed=5)
     loop_rmse = 1e3 * np.sqrt(np.mean([info["tracking_error"] ** 2 for _, info, _ in loop]))
     assert loop_rmse < 0.5 * default["PD"]  # what the level was before: the loop, not PD

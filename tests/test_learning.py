@@ -97,7 +97,7 @@ def test_registered_task_ids_carry_the_default_training_formulation():
         spec = gym.registry[env_id]
         assert {k: spec.kwargs[k] for k in DEFAULT_FORMULATION} == DEFAULT_FORMULATION
         env = gym.make(env_id)
-        assert env.observation_space.shape == (34,)  # the full observation
+        assert env.observation_space.shape == (33,)
         assert spec.max_episode_steps * DEFAULT_FORMULATION["agent_period"] == pytest.approx(
             env.unwrapped.envs[0].scenario.duration if env_id == "CPRD-Mix-v0" else env.unwrapped.scenario.duration
         )

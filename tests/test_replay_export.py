@@ -27,7 +27,7 @@ SCENARIO = "CPRD-Paper1-v0"  # 4 s episodes
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory) -> Path:
-    """A tiny SAC run in the default formulation (integral_setpoint mode, 50 ms decisions, 10 ms loop, guard), with
+    """A tiny SAC run in the default formulation (integral mode, 50 ms decisions, 10 ms loop, guard), with
     VecNormalize and a non-zero initial policy, so that its deterministic actions vary."""
     root = tmp_path_factory.mktemp("runs")
     args = [
@@ -182,8 +182,7 @@ def test_onnx_matches_sb3_predict_on_real_observations(run_dir, onnx_file):
 def test_onnx_metadata_states_the_rig_conventions(run_dir, onnx_file):
     spec = rig.RigSpec.from_onnx(str(onnx_file))
     assert [f["name"] for f in spec.fields][:2] == ["pos_error", "vel_error"]
-    assert spec.obs_dim == 34 and spec.action_mode == "integral_setpoint" and spec.agent_period == pytest.approx(0.05)
-    assert spec.offset_bound == 1.0 and spec.integral_gain == 7.0 and spec.bound.tolist() == [0.05] * 3
+    assert spec.obs_dim == 33 and spec.action_mode == "integral" and spec.agent_period == pytest.approx(0.05)
     assert spec.fields[0]["unit"] == "m" and spec.fields[0]["scale"] == 0.01 and spec.clip == 10.0
     assert spec.extra["pd"]["K_lp"] == 4200.0 and spec.extra["env_id"] == SCENARIO
 
@@ -309,11 +308,10 @@ def test_rig_loop_driven_by_the_onnx_file_reproduces_the_env_episode(run_dir, on
     # on Paper2 (noise-free like Paper1, trained on), where the guard lets the loop act
     env = gym.make("CPRD-Paper2-v0", **ctrl.env_kwargs)
     # with an integral loop faster than the decisions, the camera samples between come from a faster twin
-    twin = {**ctrl.env_kwargs, "agent_period": spec.ramp_period, "integral_guard": False, "residual_smoothing": 0.0}
+    twin = {**ctrl.env_kwargs, "agent_period": spec.ramp_period, "integral_guard": False}
     camera = gym.make("CPRD-Paper2-v0", **twin) if spec.integral_samples > 1 else None
     held = drive(env, rig.ResidualLoop(spec), spec, policy, seed=7, camera=camera, guard=rig.Guard(spec))
     assert len(held) == 80 and not all(held) and np.abs(env.unwrapped.task.residual[0]).max() > 1e-6
-    assert np.abs(env.unwrapped.task.offset[0]).max() > 1e-6  # the loop acted too
 
 
 @pytest.mark.parametrize("mode", ["cartesian", "setpoint", "voltage"])
@@ -366,13 +364,13 @@ def test_rig_guard_gates_the_loop_as_the_env_does(scenario, integral_period, bas
 
 @pytest.mark.parametrize("scenario", ["CPRD-v0", "CPRD-Paper2-v0"])
 def test_rig_runs_the_fixed_loop_and_the_residual_of_the_integral_setpoint_mode(scenario):
-    """The default formulation's mode with one loop sample per decision: the rig's guard holds the loop and
+    """C15's mode (``integral_setpoint``) with one loop sample per decision: the rig's guard holds the loop and
     gates the residual where the env's does (noisy CPRD-v0: the loop released once the latch engaged, the
     residual off; CPRD-Paper2-v0: the residual acting while the motors saturate, then the loop); residual,
     loop offset and ramp stay the env's."""
-    from cprd_gym.task.formulation import DEFAULT_FORMULATION
+    from cprd_gym.task.formulation import RESIDUAL_FORMULATION
 
-    kwargs = {**DEFAULT_FORMULATION, "integral_period": None}
+    kwargs = {**RESIDUAL_FORMULATION, "integral_period": None}
     meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), scenario)
     spec = rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in meta.items()})
     assert spec.action_mode == "integral_setpoint" and meta["action"]["bound_unit"] == "rad"

@@ -6,7 +6,7 @@
 # (gym.make) instead of train.py's fixed blocks, and the actor is neither zero-initialised nor given
 # train.py's small initial log std, and keeps SB3's 256 x 256 network (no policy_kwargs strings here).
 CPRD-Mix-v0:
-  n_timesteps: 300000
+  n_timesteps: 150000
   policy: 'MlpPolicy'
   n_envs: 6
   learning_rate: 0.0003

@@ -52,7 +52,8 @@ class CPRDEnv(gym.Env):
     ``cartesian_bound``) and adds the action's filtered residual to the motor-angle reference (the
     observed ``residual``; within an agent period the residual's change ramps over the first loop
     sample); a zero action is that classical loop. With ``integral_guard`` the guard holds the loop
-    (gain 0, offset kept) as in ``integral`` mode, and the residual is zero until its latch engages.
+    (gain 0, offset kept) as in ``integral`` mode, and the residual is zero except where its latch has
+    engaged and the motors saturated recently (``guard.saturating``).
 
     Motor-angle residuals ramp linearly across each period, so they never step; their rate is not
     fed to the PD's velocity reference, so the PD's velocity term damps fast residual changes instead
@@ -160,10 +161,7 @@ class CPRDEnv(gym.Env):
       ``errors_context_nosat`` observation sets, the training mixture ``CPRD-Mix-v0`` and the ``-Gain``
       task ids (``cprd_gym.task.formulation``); the failure penalty is charged once. 2026-12-17: the
       modules moved into layers (this class from ``cprd_gym.env`` to ``cprd_gym.envs.single``; README,
-      "Development"); the ids, their arguments and their episodes are unchanged. 2026-12-18 (C15): the
-      formulation registered for ``CPRD-Mix-v0`` and the ``-Gain`` ids became ``integral_setpoint`` mode
-      (``DEFAULT_FORMULATION``; before, ``GAIN_FORMULATION``, whose action is the loop's gain): pass
-      ``**GAIN_FORMULATION`` to ``gymnasium.make`` for the earlier task.
+      "Development"); the ids, their arguments and their episodes are unchanged.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}

@@ -149,7 +149,8 @@ class TaskConfig:
         camera sees sway (its velocity disagrees with the encoders' by more than 3 cm/s RMS) or the motors
         have saturated recently (``cprd_gym.task.guard``); needs ``integral_map="linear"``. In
         ``integral_setpoint`` mode the guard holds the fixed loop the same way, and the residual action is
-        zero until the latch has engaged. The other action modes ignore it.
+        zero except where the latch has engaged and the motors saturated recently. The other action modes
+        ignore it.
     :param integral_engage_limit: the guard's latch [m]: the loop stays held until the camera error,
         low-passed over 0.5 s, has exceeded this on some axis (``cprd_gym.task.guard.ENGAGE_LIMIT``, 2 mm,
         by default); > 0. Only with ``integral_guard``.

@@ -3,13 +3,13 @@
 The scenario ids (``CPRD-v0`` ...) keep the env's own defaults (PD inner loop, ``cartesian`` action
 mode, 10 ms, full observation), on which ``agents.benchmark`` evaluates every controller with the
 arguments that controller declares. The **default training formulation** of ``configs/sac.yaml``
-(``DEFAULT_FORMULATION``, since 2026-12-18, C15: the ``integral_setpoint`` mode on top of PD + feedforward,
-a fixed integral loop of 7 /s sampling the camera every 10 ms and held by the runtime guard where it
-would hurt (``cprd_gym.task.guard``), and the action a motor-angle residual (bound 0.05 rad) chosen every
-50 ms, zero until the guard's latch has engaged; the ``full`` observation; reward relative to PD +
-feedforward) is registered as its own ids: ``CPRD-Mix-v0`` (the training mixture) and, per benchmark
-scenario, ``TASK_IDS`` (``CPRD-Gain-v0``, ``CPRD-Paper1-Gain-v0`` ...; named when the action was the
-loop's gain, ``GAIN_FORMULATION``). A zero action there is ``guarded PD+FF+I k=7``.
+(``DEFAULT_FORMULATION``: integral action with the gain as the action on top of PD + feedforward, the
+loop sampling the camera every 10 ms under the gain chosen every 50 ms and held by the runtime guard
+where it would hurt (``cprd_gym.task.guard``), one gain for the three axes (``integral_axes="shared"``,
+since 2026-12-18), the ``errors_context`` observation, reward relative to that PD + feedforward) is
+registered as its own ids: ``CPRD-Mix-v0`` (the training mixture) and, per benchmark scenario,
+``TASK_IDS`` (``CPRD-Gain-v0``, ``CPRD-Paper1-Gain-v0`` ...). A zero action there is PD + u^o.
+``RESIDUAL_FORMULATION`` is the candidate C15 (``integral_setpoint`` mode), not adopted.
 """
 
 from __future__ import annotations
@@ -17,6 +17,21 @@ from __future__ import annotations
 from typing import Any
 
 DEFAULT_FORMULATION: dict[str, Any] = {
+    "action_mode": "integral",
+    "observe": "errors_context",
+    "agent_period": 0.05,
+    "integral_period": 0.01,
+    "integral_guard": True,
+    "integral_axes": "shared",
+    "feedforward": True,
+    "reward": "pd_relative",
+    "reward_weights": {"error_scale": 0.0002},
+}
+
+# C15, tried on 2026-12-18 and not adopted (README, "What was tried on 2026-12-18, C15"): the
+# integral_setpoint mode, a fixed guarded loop of 7 /s (the default's zero action at action 0.7) with
+# the action a motor-angle residual that acts where the latch has engaged and the motors saturated.
+RESIDUAL_FORMULATION: dict[str, Any] = {
     "action_mode": "integral_setpoint",
     "observe": "full",
     "agent_period": 0.05,
@@ -24,22 +39,6 @@ DEFAULT_FORMULATION: dict[str, Any] = {
     "integral_gain": 7.0,
     "integral_guard": True,
     "setpoint_bound": 0.05,
-    "feedforward": True,
-    "reward": "pd_relative",
-    "reward_weights": {"error_scale": 0.0002},
-}
-
-# The default until 2026-12-18 (C13): the action is the shared gain of the guarded loop (action 0.7: k = 7 /s),
-# the errors_context observation. The probes of that formulation (scripts/constant_gain_probe.py,
-# scripts/gain_schedule_probe.py) and the README's figures of it use it.
-GAIN_FORMULATION: dict[str, Any] = {
-    "action_mode": "integral",
-    "observe": "errors_context",
-    "agent_period": 0.05,
-    "integral_period": 0.01,
-    "integral_gain": 10.0,  # the env's default, stated: gymnasium.make(<a -Gain id>, **GAIN_FORMULATION) overrides 7
-    "integral_guard": True,
-    "integral_axes": "shared",
     "feedforward": True,
     "reward": "pd_relative",
     "reward_weights": {"error_scale": 0.0002},

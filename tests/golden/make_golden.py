@@ -10,9 +10,9 @@ its values, on a machine of the kind that wrote the file; every array is also st
 
 - the default training formulation's task ids (``cprd_gym.task.formulation.TASK_IDS``) x randomisation
   on/off, through ``gymnasium.make``, for an episode long enough for the guard to release the loop: with
-  ``GAIN_FORMULATION`` (integral mode, 10 ms loop under the guard, ``errors_context``; added 2026-12-18,
-  under ``default_formulation``) and with the registered one (C15, ``integral_setpoint`` mode; added
-  2026-12-18 with it, under ``c15_formulation``);
+  the registered formulation (integral mode, 10 ms loop under the guard, ``errors_context``; added
+  2026-12-18, under ``default_formulation``) and with ``RESIDUAL_FORMULATION`` (the candidate C15,
+  ``integral_setpoint`` mode; added 2026-12-18, under ``c15_formulation``);
 - every registered CPR-D id x action mode x randomisation on/off, through ``gymnasium.make`` (with
   its default wrappers), ``gymnasium.make_vec`` (the native vector env, with autoresets) and
   :class:`cprd_gym.envs.sb3.CPRDSB3VecEnv` (same-step resets): observations, rewards, reward terms and
@@ -39,7 +39,7 @@ from cprd_gym.experiments.paper import run_example
 from cprd_gym.physics.disturbances import Disturbance
 from cprd_gym.physics.simulator import ControllerConfig, simulate
 from cprd_gym.physics.trajectory import paper_line
-from cprd_gym.task.formulation import GAIN_FORMULATION, TASK_IDS
+from cprd_gym.task.formulation import RESIDUAL_FORMULATION, TASK_IDS
 from cprd_gym.task.scenarios import SCENARIOS
 
 GOLDEN = Path(__file__).with_name("episodes.npz")
@@ -187,11 +187,10 @@ def episodes() -> dict[str, np.ndarray]:
     for index, task_id in enumerate(sorted(TASK_IDS)):
         for randomize in (False, True):
             seed = 500_000 + 10 * index + int(randomize)
-            # the formulation registered until 2026-12-18 (C13), under the key it was recorded with
-            series = single_env(task_id, None, randomize, seed, FORMULATION_STEPS, GAIN_FORMULATION)
-            _stack(f"make/{task_id}/default_formulation/randomize={randomize}", series, record)
-            # the formulation registered since 2026-12-18 (C15, integral_setpoint mode)
             series = single_env(task_id, None, randomize, seed, FORMULATION_STEPS)
+            _stack(f"make/{task_id}/default_formulation/randomize={randomize}", series, record)
+            # the candidate C15 (integral_setpoint mode) on the same ids
+            series = single_env(task_id, None, randomize, seed, FORMULATION_STEPS, RESIDUAL_FORMULATION)
             _stack(f"make/{task_id}/c15_formulation/randomize={randomize}", series, record)
     for n in (1, 2):
         _log_record(f"example/{n}", run_example(n), EXAMPLE_THIN, record)
