@@ -1152,15 +1152,15 @@ def _offset_to_motor_residual(row, cfg, period, Lq, Uq, Jq, jdq):
     p0, p1, p2 = row[M_A0 + A_P_REF], row[M_A0 + A_P_REF + 1], row[M_A0 + A_P_REF + 2]
     _geometry(p0, p1, p2, 0.0, 0.0, 0.0, ctrl, Q_ANCHORS, Q_R, Lq, Uq, Jq, jdq)
     combined = cfg[C_MODE] == MODE_INTEGRAL_SETPOINT
-    at = M_OFFSET if combined else M_RES
-    b0 = C_OFFSET_BOUND if combined else C_BOUND
-    b1 = C_OFFSET_BOUND if combined else C_BOUND + 1
-    b2 = C_OFFSET_BOUND if combined else C_BOUND + 2
     for k in range(3):
-        target = Jq[k, 0] * row[at] * cfg[b0] + Jq[k, 1] * row[at + 1] * cfg[b1]
-        target += Jq[k, 2] * row[at + 2] * cfg[b2]
-        if combined:
+        if combined:  # the loop's offset (one bound for the three axes), then the setpoint residual
+            ob = cfg[C_OFFSET_BOUND]
+            target = Jq[k, 0] * row[M_OFFSET] * ob + Jq[k, 1] * row[M_OFFSET + 1] * ob
+            target += Jq[k, 2] * row[M_OFFSET + 2] * ob
             target += row[M_RES + k] * cfg[C_BOUND + k]
+        else:
+            target = Jq[k, 0] * row[M_RES] * cfg[C_BOUND] + Jq[k, 1] * row[M_RES + 1] * cfg[C_BOUND + 1]
+            target += Jq[k, 2] * row[M_RES + 2] * cfg[C_BOUND + 2]
         start = row[M_DTH + k] + row[M_RATE + k] * period  # where the last ramp ended
         row[M_DTH + k] = start
         row[M_RATE + k] = (target - start) / period
