@@ -13,7 +13,7 @@ every agent period, the rig does what the env does (``cprd_gym.physics.kernel.ob
 4. :class:`Guard` (models trained with ``integral_guard=True``): the action of a held loop becomes 0 (-1 with
    a base gain: gain 0 either way; the same filters as the env's, :mod:`cprd_gym.task.guard`, on the rig's
    samples); in ``integral_setpoint`` mode the residual action is 0 except where the latch has engaged and
-   the guard holds the loop, and a held loop's gain is 0 (``ResidualLoop.step(..., loop_held=guard.holding)``);
+   the motors saturated recently, and a held loop's gain is 0 (``ResidualLoop.step(..., loop_held=guard.holding)``);
 5. :class:`ResidualLoop`: the action drives the residual the PD gets over the next period, as in the
    env: ``integral`` and ``cartesian`` modes integrate a Cartesian offset dp of the reference (the PD's
    motor-angle reference gets J_model(p_ref) dp, ramped linearly across the period), ``setpoint`` a
@@ -317,8 +317,9 @@ class Guard:
 
     def gate(self, action: np.ndarray) -> np.ndarray:
         """The action the loop gets: in ``integral`` mode the action of gain 0 while held, else the
-        policy's; in ``integral_setpoint`` mode the policy's where the latch has engaged and the loop is
-        held, else 0 (the loop itself is held through ``ResidualLoop.step(..., loop_held=self.holding)``)."""
+        policy's; in ``integral_setpoint`` mode the policy's where the latch has engaged and the motors
+        saturated recently, else 0 (the loop itself is held through ``ResidualLoop.step(...,
+        loop_held=self.holding)``)."""
         if self.fixed_loop:
             acting = self.engaged and bool(self.filters.saturating[0])
             return np.asarray(action, dtype=np.float64).reshape(3) if acting else np.zeros(3)

@@ -29,7 +29,7 @@ DEFAULT_FORMULATION: dict[str, Any] = {
 }
 
 # C15, tried on 2026-12-18 and not adopted (README, "What was tried on 2026-12-18, C15"): the
-# integral_setpoint mode, a fixed guarded loop of 7 /s (the default's zero action at action 0.7) with
+# integral_setpoint mode, a fixed guarded loop of 7 /s (the default formulation at a constant 0.7) with
 # the action a motor-angle residual that acts where the latch has engaged and the motors saturated.
 RESIDUAL_FORMULATION: dict[str, Any] = {
     "action_mode": "integral_setpoint",
