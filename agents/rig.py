@@ -310,18 +310,13 @@ class Guard:
         """Whether the integral loop is held now (the env's ``info["integral_guard_holding"]``)."""
         return bool(self.filters.holding[0])
 
-    @property
-    def engaged(self) -> bool:
-        """Whether the guard's latch has engaged since the reset."""
-        return bool(self.filters.engaged[0])
-
     def gate(self, action: np.ndarray) -> np.ndarray:
         """The action the loop gets: in ``integral`` mode the action of gain 0 while held, else the
         policy's; in ``integral_setpoint`` mode the policy's where the latch has engaged and the motors
         saturated recently, else 0 (the loop itself is held through ``ResidualLoop.step(...,
         loop_held=self.holding)``)."""
         if self.fixed_loop:
-            acting = self.engaged and bool(self.filters.saturating[0])
+            acting = bool(self.filters.residual_acting[0])
             return np.asarray(action, dtype=np.float64).reshape(3) if acting else np.zeros(3)
         if self.holding:
             return np.full(3, self.filters.off_action)

@@ -150,13 +150,12 @@ class TaskBatch:
         smoothing = config.integral_smoothing if self.action_mode == "integral" else 0.0
         self.shared_gain = config.integral_axes == "shared" and self.action_mode == "integral"
         self.smoothing_alpha = self.agent_period / (smoothing + self.agent_period) if smoothing > 0 else None
-        self._filtered = (
-            self.smoothing_alpha is not None or self.guard is not None or self.shared_gain or self.fixed_loop
-        )
+        self._filtered = self.smoothing_alpha is not None or self.guard is not None or self.shared_gain
         self._init_observation(config)
         self._allocate()
         self.integral_gain = float(config.integral_gain)
         self.cfg = self._packed_cfg(self.integral_gain)
+        self.loop_gain[:] = self.integral_gain if self.fixed_loop else 0.0  # the guard sets it per period
         self.episodes: list[Episode | None] = [None] * num
         self.clipped = np.zeros(num, dtype=np.int64)
 
@@ -343,7 +342,7 @@ class TaskBatch:
             if self.smoothing_alpha is not None:
                 self.smoothed_action += self.smoothing_alpha * (actions - self.smoothed_action)
                 actions = self.smoothed_action.copy()
-            if self.fixed_loop:
+            if self.fixed_loop and self.guard is not None:
                 actions = self._fixed_loop_actions(actions)
             elif self.guard is not None:
                 actions = self.guard.gate(actions)
@@ -367,14 +366,11 @@ class TaskBatch:
         return stepped
 
     def _fixed_loop_actions(self, actions: np.ndarray) -> np.ndarray:
-        """``integral_setpoint`` mode: the loop's gain this period (``integral_gain``, 0 where the guard holds
-        the loop) and the residual actions, zero except where the guard's latch has engaged and the motors
-        saturated recently (where the guard holds the loop for saturation, the residual acts instead)."""
-        if self.guard is None:
-            self.loop_gain[:] = self.integral_gain
-            return actions
+        """``integral_setpoint`` mode under the guard: the loop's gain this period (``integral_gain``, 0 where
+        the guard holds the loop) and the residual actions, zero except where ``guard.residual_acting``
+        (where the guard holds the loop for saturation, the residual acts instead)."""
         self.loop_gain[:] = np.where(self.guard.holding, 0.0, self.integral_gain)
-        return np.where((self.guard.engaged & self.guard.saturating)[:, None], actions, 0.0)
+        return np.where(self.guard.residual_acting[:, None], actions, 0.0)
 
     def _counted_clip(self, actions: np.ndarray) -> np.ndarray:
         """The agent's actions clipped to +-1, each system's clip counted (``info["clipped_actions"]``)."""

@@ -126,6 +126,12 @@ class IntegralGuard:
         return (self.saturation > SATURATION_LIMIT) & (np.abs(self.bias).max(axis=1) <= BIAS_OVERRIDE)
 
     @property
+    def residual_acting(self) -> np.ndarray:
+        """Per system, whether the ``integral_setpoint`` mode's residual acts now: the latch has engaged and
+        the loop is held for saturation."""
+        return self.engaged & self.saturating
+
+    @property
     def holding(self) -> np.ndarray:
         """Per system, whether the integral loop is held now."""
         return ~self.engaged | (self.sway > SWAY_LIMIT) | self.saturating
