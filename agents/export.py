@@ -71,18 +71,23 @@ def policy_module(ctrl: Controller):
     return DeterministicPolicy().eval()
 
 
-def guard_metadata(engage_limit: float) -> dict[str, Any]:
+def guard_metadata(engage_limit: float, residual_gate: str = "engaged_saturation") -> dict[str, Any]:
     """The integral guard's rule and constants (:mod:`cprd_gym.task.guard`; :class:`agents.rig.Guard` runs it).
 
     :param engage_limit: the task's latch (``integral_engage_limit``) [m].
+    :param residual_gate: where the ``integral_setpoint`` mode's residual acts (``residual_gate``).
     """
     from cprd_gym.task import guard
 
     return {
         "rule": "action 0 (gain 0) unless engaged (low-passed camera error has exceeded engage_limit since reset), "
         "sway (low-passed RMS of v_camera - J_d(p_camera)^-1 theta_dot, largest axis) <= sway_limit, and "
-        "low-passed saturated fraction <= saturation_limit or low-passed camera error > bias_override",
+        "low-passed saturated fraction <= saturation_limit or low-passed camera error > bias_override; "
+        "integral_setpoint mode: the loop is held by that rule, the residual is 0 unless the motors saturated "
+        "recently (low-passed saturated fraction > saturation_limit and low-passed camera error <= "
+        "bias_override) and, with residual_gate engaged_saturation, the latch has engaged",
         "engage_limit_m": engage_limit,
+        "residual_gate": residual_gate,
         "bias_tau_s": guard.BIAS_TAU,
         "sway_limit_m_s": guard.SWAY_LIMIT,
         "sway_start_m_s": guard.SWAY_START,
@@ -135,7 +140,7 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
             "integral_axes": "shared" if task.shared_gain else "independent",
             "alpha": task.alpha,
             "integral_guard": task.guard is not None,
-            "guard": guard_metadata(float(task.guard.engage_limit)) if task.guard is not None else None,
+            "guard": None if task.guard is None else guard_metadata(task.guard.engage_limit, task.guard.residual_gate),
         },
         "agent_period": task.agent_period,
         "pd": {"K_lp": prm.K_lp, "K_lv": prm.K_lv, "rate_hz": 1.0 / prm.dt, "feedforward": task.scenario.feedforward},

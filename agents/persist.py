@@ -45,6 +45,7 @@ TASK_KEYS = (
     "integral_base_gain",
     "integral_guard",
     "integral_engage_limit",
+    "residual_gate",
     "integral_smoothing",
     "integral_axes",
     "residual_smoothing",

@@ -64,6 +64,8 @@ class RigSpec:
         with a shorter one the loop also integrates at the camera samples inside each agent period
         (:meth:`ResidualLoop.integrate`).
     :param offset_bound: ``integral_setpoint`` mode: the bound of the loop's Cartesian offset per axis [m].
+    :param residual_gate: ``integral_setpoint`` mode under the guard: where the residual acts
+        (``action.guard.residual_gate``, ``cprd_gym.task.guard.RESIDUAL_GATES``).
     :param extra: every other metadata entry (env id and arguments, PD gains, u_max, ...).
     """
 
@@ -84,6 +86,7 @@ class RigSpec:
     integral_engage_limit: float | None = None
     integral_axes: str = "independent"
     offset_bound: float = 0.0
+    residual_gate: str = "engaged_saturation"
 
     @property
     def ramp_period(self) -> float:
@@ -133,6 +136,7 @@ class RigSpec:
             integral_engage_limit=(action.get("guard") or {}).get("engage_limit_m"),
             integral_axes=str(action.get("integral_axes", "independent")),
             offset_bound=float(action.get("offset_bound") or 0.0),
+            residual_gate=str((action.get("guard") or {}).get("residual_gate", "engaged_saturation")),
         )
 
     @classmethod
@@ -279,7 +283,7 @@ class Guard:
                 f"anchors must be 4 x 3 and radii 3 values, got {self.anchors.shape} and {self.radii.shape}"
             )
         limit = ENGAGE_LIMIT if spec.integral_engage_limit is None else float(spec.integral_engage_limit)
-        self.filters = IntegralGuard(1, spec.agent_period, spec.integral_base_gain, limit)
+        self.filters = IntegralGuard(1, spec.agent_period, spec.integral_base_gain, limit, spec.residual_gate)
         self.fixed_loop = spec.action_mode == "integral_setpoint"
 
     @staticmethod
@@ -312,8 +316,8 @@ class Guard:
 
     def gate(self, action: np.ndarray) -> np.ndarray:
         """The action the loop gets: in ``integral`` mode the action of gain 0 while held, else the
-        policy's; in ``integral_setpoint`` mode the policy's where the latch has engaged and the motors
-        saturated recently, else 0 (the loop itself is held through ``ResidualLoop.step(...,
+        policy's; in ``integral_setpoint`` mode the policy's where the spec's ``residual_gate`` lets the
+        residual act, else 0 (the loop itself is held through ``ResidualLoop.step(...,
         loop_held=self.holding)``)."""
         if self.fixed_loop:
             acting = bool(self.filters.residual_acting[0])

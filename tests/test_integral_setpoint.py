@@ -94,3 +94,28 @@ def test_the_eval_callbacks_pd_level_is_the_pd_alone_under_the_default_formulati
     loop = rollout("CPRD-v0", {**RESIDUAL_FORMULATION, "feedforward": False}, 0.0, seed=5)
     loop_rmse = 1e3 * np.sqrt(np.mean([info["tracking_error"] ** 2 for _, info, _ in loop]))
     assert loop_rmse < 0.5 * default["PD"]  # what the level was before: the loop, not PD
+
+
+def test_the_saturation_gate_lets_the_residual_act_before_the_latch_engages():
+    """With ``residual_gate="saturation"`` the residual acts wherever the motors saturated recently: on a
+    CPRD-Saturating-v0 episode (seed 4) from the step the guard's saturation filter crosses its limit, with
+    the latch not engaged; the default gate keeps it off there (the whole stretch is the zero action)."""
+    env = gym.make("CPRD-Saturating-v0", **RESIDUAL_FORMULATION, residual_gate="saturation")
+    env.reset(seed=4)
+    task, acting, engaged, residuals = env.unwrapped.task, [], [], []
+    for _ in range(60):
+        acting.append(bool(task.guard.residual_acting[0]))  # decided before the step
+        engaged.append(bool(task.guard.engaged[0]))
+        obs, *_ = env.step(np.ones(3, np.float32))
+        residuals.append(obs[RESIDUAL_AT : RESIDUAL_AT + 3].copy())
+    first = acting.index(True)
+    assert first > 0 and not engaged[first] and all(acting[first:])
+    assert not np.any(residuals[:first]) and residuals[first].min() > 0.5  # filtered towards 1
+    zero = rollout("CPRD-Saturating-v0", RESIDUAL_FORMULATION, 0.0, steps=first + 5, seed=4)
+    full = rollout("CPRD-Saturating-v0", RESIDUAL_FORMULATION, 1.0, steps=first + 5, seed=4)
+    assert all(np.array_equal(a[0], b[0]) for a, b in zip(zero, full, strict=True))
+
+
+def test_an_unknown_residual_gate_is_refused_by_name():
+    with pytest.raises(ValueError, match=r"residual_gate must be one of \('engaged_saturation', 'saturation'\)"):
+        gym.make("CPRD-v0", **RESIDUAL_FORMULATION, residual_gate="latch")

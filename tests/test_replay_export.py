@@ -362,29 +362,39 @@ def test_rig_guard_gates_the_loop_as_the_env_does(scenario, integral_period, bas
             Controller("x", PDPolicy(), {**kwargs, "integral_guard": False}), scenario).items()}))  # fmt: skip
 
 
-@pytest.mark.parametrize("scenario", ["CPRD-v0", "CPRD-Paper2-v0"])
-def test_rig_runs_the_fixed_loop_and_the_residual_of_the_integral_setpoint_mode(scenario):
+@pytest.mark.parametrize(
+    ("scenario", "gate", "seed"),
+    [("CPRD-v0", "engaged_saturation", 3), ("CPRD-Paper2-v0", "engaged_saturation", 3),
+     ("CPRD-Saturating-v0", "saturation", 4)],
+)  # fmt: skip
+def test_rig_runs_the_fixed_loop_and_the_residual_of_the_integral_setpoint_mode(scenario, gate, seed):
     """C15's mode (``integral_setpoint``) with one loop sample per decision: the rig's guard holds the loop and
     gates the residual where the env's does (noisy CPRD-v0: the loop released once the latch engaged, the
-    residual off; CPRD-Paper2-v0: the residual acting while the motors saturate, then the loop); residual,
-    loop offset and ramp stay the env's."""
+    residual off; CPRD-Paper2-v0: the residual acting while the motors saturate, then the loop;
+    CPRD-Saturating-v0 with ``residual_gate="saturation"``: the residual acting before the latch engages);
+    residual, loop offset and ramp stay the env's."""
     from cprd_gym.task.formulation import RESIDUAL_FORMULATION
 
-    kwargs = {**RESIDUAL_FORMULATION, "integral_period": None}
+    kwargs = {**RESIDUAL_FORMULATION, "integral_period": None, "residual_gate": gate}
     meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), scenario)
     spec = rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in meta.items()})
     assert spec.action_mode == "integral_setpoint" and meta["action"]["bound_unit"] == "rad"
+    assert spec.residual_gate == gate == rig.Guard(spec).filters.residual_gate
     env = gym.make(scenario, **kwargs)
     env.unwrapped.task.max_steps = 120
     rng = np.random.default_rng(4)
-    held = drive(env, rig.ResidualLoop(spec), spec, lambda obs: rng.uniform(-1.0, 1.0, 3), seed=3,
+    held = drive(env, rig.ResidualLoop(spec), spec, lambda obs: rng.uniform(-1.0, 1.0, 3), seed=seed,
                  guard=rig.Guard(spec))  # fmt: skip
     task = env.unwrapped.task
-    assert held[0] and task.guard.engaged[0]
+    assert held[0]
     if scenario == "CPRD-v0":
-        assert not all(held) and np.abs(task.offset[0]).max() > 1e-4 and not task.residual[0].any()
+        assert task.guard.engaged[0] and not all(held) and np.abs(task.offset[0]).max() > 1e-4
+        assert not task.residual[0].any()
+    elif scenario == "CPRD-Paper2-v0":
+        assert task.guard.engaged[0] and not all(held) and np.abs(task.offset[0]).max() > 1e-3
+        assert np.abs(task.residual[0]).max() > 1e-3
     else:
-        assert not all(held) and np.abs(task.offset[0]).max() > 1e-3 and np.abs(task.residual[0]).max() > 1e-3
+        assert all(held) and np.abs(task.residual[0]).max() > 1e-3
 
 
 def test_rig_loop_and_context_filter_reproduce_the_default_formulation():

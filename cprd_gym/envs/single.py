@@ -53,7 +53,8 @@ class CPRDEnv(gym.Env):
     observed ``residual``; within an agent period the residual's change ramps over the first loop
     sample); a zero action is that classical loop. With ``integral_guard`` the guard holds the loop
     (gain 0, offset kept) as in ``integral`` mode, and the residual is zero except where its latch has
-    engaged and the motors saturated recently (``guard.saturating``).
+    engaged and the motors saturated recently (``guard.saturating``), or with ``residual_gate="saturation"``
+    wherever they saturated recently.
 
     Motor-angle residuals ramp linearly across each period, so they never step; their rate is not
     fed to the PD's velocity reference, so the PD's velocity term damps fast residual changes instead
@@ -138,8 +139,8 @@ class CPRDEnv(gym.Env):
     setpoint_bound=None, voltage_bound=5.0, residual_smoothing=0.03, cartesian_bound=1.0,
     cartesian_rate=0.3, integral_gain=10.0, integral_map="linear", integral_period=None,
     integral_dead_zone=0.0, integral_base_gain=0.0, integral_guard=False, integral_engage_limit=0.002,
-    integral_smoothing=0.0, integral_axes="independent", reward="tracking", reward_weights=None,
-    privileged=False, feedforward=None, randomize=None, observe="full", render_mode=None)``; see
+    residual_gate="engaged_saturation", integral_smoothing=0.0, integral_axes="independent", reward="tracking",
+    reward_weights=None, privileged=False, feedforward=None, randomize=None, observe="full", render_mode=None)``; see
     :class:`cprd_gym.task.config.TaskConfig` for their meaning (``feedforward=True`` turns the inner loop
     into PD + u^o).
 
@@ -155,9 +156,9 @@ class CPRDEnv(gym.Env):
       Additions that leave every existing id's default episodes bit-identical (``tests/test_golden.py``):
       ``integral_map``, ``integral_period`` (the integral loop samples the camera faster than the agent
       decides), ``integral_dead_zone``, ``integral_base_gain``, ``integral_guard``
-      (``info["integral_guard_holding"]``), ``integral_engage_limit``, ``integral_smoothing`` and
-      ``integral_axes``, the ``integral_setpoint`` mode
-      (2026-12-18; with a filter the observation ends in ``smoothed_action``), the ``errors_sat`` / ``errors_context`` /
+      (``info["integral_guard_holding"]``), ``integral_engage_limit``, ``integral_smoothing`` (with a filter
+      the observation ends in ``smoothed_action``) and ``integral_axes``, the ``integral_setpoint`` mode
+      (2026-12-18) and its ``residual_gate``, the ``errors_sat`` / ``errors_context`` /
       ``errors_context_nosat`` observation sets, the training mixture ``CPRD-Mix-v0`` and the ``-Gain``
       task ids (``cprd_gym.task.formulation``); the failure penalty is charged once. 2026-12-17: the
       modules moved into layers (this class from ``cprd_gym.env`` to ``cprd_gym.envs.single``; README,
@@ -183,6 +184,7 @@ class CPRDEnv(gym.Env):
         integral_base_gain: float = 0.0,
         integral_guard: bool = False,
         integral_engage_limit: float = ENGAGE_LIMIT,
+        residual_gate: str = "engaged_saturation",
         integral_smoothing: float = 0.0,
         integral_axes: str = "independent",
         reward: str = "tracking",

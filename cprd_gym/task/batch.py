@@ -145,7 +145,13 @@ class TaskBatch:
         self.integral_period = self.agent_period / self.integral_slices
         self.fixed_loop = self.action_mode == "integral_setpoint"  # a fixed-gain loop beside the residual
         guarded = config.integral_guard and self.action_mode in ("integral", "integral_setpoint")
-        guard_args = (num, self.agent_period, config.integral_base_gain, config.integral_engage_limit)
+        guard_args = (
+            num,
+            self.agent_period,
+            config.integral_base_gain,
+            config.integral_engage_limit,
+            config.residual_gate,
+        )
         self.guard = IntegralGuard(*guard_args) if guarded else None
         smoothing = config.integral_smoothing if self.action_mode == "integral" else 0.0
         self.shared_gain = config.integral_axes == "shared" and self.action_mode == "integral"

@@ -19,7 +19,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from cprd_gym.physics.kernel import E_POS, OBS_FIELDS
-from cprd_gym.task.guard import ENGAGE_LIMIT
+from cprd_gym.task.guard import ENGAGE_LIMIT, RESIDUAL_GATES
 from cprd_gym.task.scenarios import SCENARIOS, Randomization, Scenario
 
 ACTION_MODES = ("cartesian", "integral", "integral_setpoint", "setpoint", "voltage")
@@ -149,11 +149,14 @@ class TaskConfig:
         camera sees sway (its velocity disagrees with the encoders' by more than 3 cm/s RMS) or the motors
         have saturated recently (``cprd_gym.task.guard``); needs ``integral_map="linear"``. In
         ``integral_setpoint`` mode the guard holds the fixed loop the same way, and the residual action is
-        zero except where the latch has engaged and the motors saturated recently. The other action modes
-        ignore it.
+        zero except where ``residual_gate`` lets it act. The other action modes ignore it.
     :param integral_engage_limit: the guard's latch [m]: the loop stays held until the camera error,
         low-passed over 0.5 s, has exceeded this on some axis (``cprd_gym.task.guard.ENGAGE_LIMIT``, 2 mm,
         by default); > 0. Only with ``integral_guard``.
+    :param residual_gate: where the ``integral_setpoint`` mode's residual acts under ``integral_guard``:
+        ``"engaged_saturation"`` (the default: where the latch has engaged and the motors saturated
+        recently) or ``"saturation"`` (wherever the motors saturated recently, ``guard.saturating``,
+        latch or not). The other action modes, and the mode without the guard, ignore it.
     :param integral_smoothing: time constant [s] of a first-order filter between the ``integral`` mode's
         action and the gain it sets (before the guard), >= 0; 0 (the default) applies each action as it
         comes. With a filter the policy chooses where the gain goes, not what it is this period, so an
@@ -191,6 +194,7 @@ class TaskConfig:
     integral_base_gain: float = 0.0
     integral_guard: bool = False
     integral_engage_limit: float = ENGAGE_LIMIT
+    residual_gate: str = "engaged_saturation"
     integral_smoothing: float = 0.0
     integral_axes: str = "independent"
     reward: str = "tracking"
@@ -236,6 +240,8 @@ class TaskConfig:
             raise ValueError(f"integral_map must be one of {INTEGRAL_MAPS}, got {self.integral_map!r}")
         if self.integral_axes not in INTEGRAL_AXES:
             raise ValueError(f"integral_axes must be one of {INTEGRAL_AXES}, got {self.integral_axes!r}")
+        if self.residual_gate not in RESIDUAL_GATES:
+            raise ValueError(f"residual_gate must be one of {RESIDUAL_GATES}, got {self.residual_gate!r}")
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}")
         slices = integral_slices(self.integral_period, self.agent_period, n_sub, self.action_mode)

@@ -43,6 +43,9 @@ SATURATION_LIMIT = 0.02  # low-passed saturated fraction above which the loop is
 BIAS_TAU = 0.5  # [s]
 BIAS_OVERRIDE = 0.02  # [m] ... unless the low-passed camera error is larger than this (largest axis)
 ENGAGE_LIMIT = 0.002  # [m] the loop engages once the low-passed camera error has exceeded this (the default)
+# Where the ``integral_setpoint`` mode's residual acts: where the latch has engaged and the motors saturated
+# recently, or wherever they saturated recently (the env argument ``residual_gate``).
+RESIDUAL_GATES = ("engaged_saturation", "saturation")
 SINGULAR_DISAGREEMENT = 10.0  # [m/s] counted where the model's J_d is singular: held (finite, so the filter recovers)
 
 
@@ -61,13 +64,22 @@ class Measurement(NamedTuple):
 class IntegralGuard:
     """The guard's filter state for ``num`` systems stepped every ``agent_period`` seconds; a held
     system's action becomes ``off_action``, the action of gain 0 in the ``integral`` mode's linear map
-    (0, or -1 with an ``integral_base_gain``); ``engage_limit`` is the latch [m]."""
+    (0, or -1 with an ``integral_base_gain``); ``engage_limit`` is the latch [m]; ``residual_gate`` (one of
+    ``RESIDUAL_GATES``) where the ``integral_setpoint`` mode's residual acts."""
 
     def __init__(
-        self, num: int, agent_period: float, integral_base_gain: float = 0.0, engage_limit: float = ENGAGE_LIMIT
+        self,
+        num: int,
+        agent_period: float,
+        integral_base_gain: float = 0.0,
+        engage_limit: float = ENGAGE_LIMIT,
+        residual_gate: str = "engaged_saturation",
     ) -> None:
+        if residual_gate not in RESIDUAL_GATES:
+            raise ValueError(f"residual_gate must be one of {RESIDUAL_GATES}, got {residual_gate!r}")
         self.off_action = -1.0 if integral_base_gain > 0 else 0.0
         self.engage_limit = engage_limit
+        self.residual_gate = residual_gate
         self.sway_alpha = agent_period / (SWAY_TAU + agent_period)
         self.saturation_alpha = agent_period / (SATURATION_TAU + agent_period)
         self.sway_sq = np.full((num, 3), SWAY_START**2)
@@ -127,8 +139,10 @@ class IntegralGuard:
 
     @property
     def residual_acting(self) -> np.ndarray:
-        """Per system, whether the ``integral_setpoint`` mode's residual acts now: the latch has engaged and
-        the loop is held for saturation."""
+        """Per system, whether the ``integral_setpoint`` mode's residual acts now: the motors saturated recently
+        (the loop is held for it) and, with the ``"engaged_saturation"`` gate, the latch has engaged."""
+        if self.residual_gate == "saturation":
+            return self.saturating
         return self.engaged & self.saturating
 
     @property
