@@ -107,6 +107,8 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
 
     kwargs = {"scenario": cprd_gym.ENV_IDS[benchmark_scenario(env_id)], **ctrl.env_kwargs}
     task = task_from_env_kwargs(1, kwargs)
+    if task.with_gate:
+        raise ValueError("export does not support observe='full_gate' yet (agents.rig builds no residual_acting field)")
     if task.with_smoothed_action:
         raise ValueError("export does not support integral_smoothing > 0 yet (agents.rig has no action filter)")
     chosen = OBSERVATION_SETS[task.observe]

@@ -91,6 +91,8 @@ def test_the_eval_callbacks_pd_level_is_the_pd_alone_under_the_default_formulati
 
     plain, default = levels({"agent_period": 0.05}), levels(dict(RESIDUAL_FORMULATION))
     assert default["PD"] == pytest.approx(plain["PD"], rel=1e-12)
+    gated = levels({**RESIDUAL_FORMULATION, "observe": "full_gate"})  # the classical loops read the "full" set
+    assert gated == pytest.approx(default, rel=1e-12)
     loop = rollout("CPRD-v0", {**RESIDUAL_FORMULATION, "feedforward": False}, 0.0, seed=5)
     loop_rmse = 1e3 * np.sqrt(np.mean([info["tracking_error"] ** 2 for _, info, _ in loop]))
     assert loop_rmse < 0.5 * default["PD"]  # what the level was before: the loop, not PD
@@ -119,3 +121,24 @@ def test_the_saturation_gate_lets_the_residual_act_before_the_latch_engages():
 def test_an_unknown_residual_gate_is_refused_by_name():
     with pytest.raises(ValueError, match=r"residual_gate must be one of \('engaged_saturation', 'saturation'\)"):
         gym.make("CPRD-v0", **RESIDUAL_FORMULATION, residual_gate="latch")
+
+
+def test_full_gate_observes_the_residuals_gate_for_the_coming_period():
+    """``observe="full_gate"`` is ``full`` plus, last, ``residual_acting``: 1 exactly where the next action's
+    residual acts (the guard's gate as the step will apply it), so a policy can tell where its action matters."""
+    kwargs = {**RESIDUAL_FORMULATION, "observe": "full_gate", "residual_gate": "saturation"}
+    env = gym.make("CPRD-Saturating-v0", **kwargs)
+    obs, _ = env.reset(seed=4)
+    full = gym.make("CPRD-Saturating-v0", **{**kwargs, "observe": "full"})
+    obs_full, _ = full.reset(seed=4)
+    assert env.observation_space.shape == (obs_full.shape[0] + 1,)
+    gates = []
+    for _ in range(60):
+        task = env.unwrapped.task
+        assert obs[-1] == float(task.guard.residual_acting[0]) and np.array_equal(obs[:-1], obs_full)
+        gates.append(obs[-1])
+        obs, *_ = env.step(np.ones(3, np.float32))
+        obs_full, *_ = full.step(np.ones(3, np.float32))
+    assert 0 < np.mean(gates) < 1
+    with pytest.raises(ValueError, match="observe='full_gate' needs action_mode='integral_setpoint'"):
+        gym.make("CPRD-v0", observe="full_gate")

@@ -97,6 +97,9 @@ class CPRDEnv(gym.Env):
     period), 33 entries: they tell a steady bias (which integral action removes) from noise, lag and
     sway (which it amplifies). ``observe="errors_context_nosat"`` is that without the saturation (30
     entries), for a policy under the integral guard, which holds the loop where motors saturate.
+    ``observe="full_gate"`` (``integral_setpoint`` mode under ``integral_guard`` only) is the full set
+    plus, last, ``residual_acting`` (35 entries): 1 where the residual acts in the coming period (its
+    gate, ``residual_gate``, reads the guard's 10 s saturation filter, which no field shows), else 0.
     In ``integral`` mode with ``integral_smoothing`` > 0 every set ends in ``smoothed_action`` (3
     entries in [-1, 1]): the state of the filter between the action and its gain.
 
@@ -159,7 +162,7 @@ class CPRDEnv(gym.Env):
       (``info["integral_guard_holding"]``), ``integral_engage_limit``, ``integral_smoothing`` (with a filter
       the observation ends in ``smoothed_action``) and ``integral_axes``, the ``integral_setpoint`` mode
       (2026-12-18) and its ``residual_gate``, the ``errors_sat`` / ``errors_context`` /
-      ``errors_context_nosat`` observation sets, the training mixture ``CPRD-Mix-v0`` and the ``-Gain``
+      ``errors_context_nosat`` / ``full_gate`` observation sets, the training mixture ``CPRD-Mix-v0``, the ``-Gain``
       task ids (``cprd_gym.task.formulation``); the failure penalty is charged once. 2026-12-17: the
       modules moved into layers (this class from ``cprd_gym.env`` to ``cprd_gym.envs.single``; README,
       "Development"); the ids, their arguments and their episodes are unchanged.

@@ -43,6 +43,7 @@ from cprd_gym.task.config import (
     CONTEXT_FIELDS,
     CONTEXT_NAMES,
     CONTEXT_TAU,
+    GATE_FIELD,
     INTEGRAL_MAPS,
     MAX_AGENT_PERIOD,
     OBSERVATION_SETS,
@@ -174,9 +175,12 @@ class TaskBatch:
         self._all_columns = len(self.obs_columns) == self._full_dim
         self.with_context = any(name in OBSERVATION_SETS[config.observe] for name in CONTEXT_NAMES)
         self.with_smoothed_action = self.smoothing_alpha is not None
+        self.with_gate = GATE_FIELD[0] in OBSERVATION_SETS[config.observe]
         context_dim = sum(f[1] for f in CONTEXT_FIELDS) if self.with_context else 0
         smoothed_dim = SMOOTHED_ACTION_FIELD[1] if self.with_smoothed_action else 0
-        self.obs_dim = len(self.obs_columns) + context_dim + smoothed_dim
+        gate_dim = GATE_FIELD[1] if self.with_gate else 0
+        self.obs_dim = len(self.obs_columns) + context_dim + gate_dim + smoothed_dim
+        self._appended = self.with_context or self.with_gate or self.with_smoothed_action
         self.smoothed_action = np.zeros((num, 3))
         self.context_alpha = config.agent_period / (CONTEXT_TAU + config.agent_period)
         self.error_trend = np.zeros((num, 3))
@@ -427,12 +431,15 @@ class TaskBatch:
     @property
     def obs(self) -> np.ndarray:
         """Current observations (num, obs_dim), float64: the selected columns of ``full_obs``, for
-        observation sets with context fields the error trend and roughness (clipped like the rest), and
-        with ``integral_smoothing`` the action filter's state (``smoothed_action``), last."""
+        observation sets with context fields the error trend and roughness (clipped like the rest), with
+        ``"full_gate"`` the residual's gate for the coming period (``residual_acting``), and with
+        ``integral_smoothing`` the action filter's state (``smoothed_action``), last."""
         obs = self.full_obs if self._all_columns else self.full_obs[:, self.obs_columns]
         if self.with_context:
             context = np.concatenate([self.error_trend, np.sqrt(self.error_roughness_sq)], axis=1)
             obs = np.concatenate([obs, np.clip(context, -OBS_CLIP, OBS_CLIP)], axis=1)
+        if self.with_gate:
+            obs = np.concatenate([obs, self.guard.residual_acting[:, None].astype(np.float64)], axis=1)
         if self.with_smoothed_action:
             obs = np.concatenate([obs, self.smoothed_action], axis=1)
         return obs
@@ -447,7 +454,7 @@ class TaskBatch:
 
     def obs_one(self, i: int) -> np.ndarray:
         """System i's observation as float32 (the single env's; ``obs[i]`` without the whole batch)."""
-        if self._all_columns and not (self.with_context or self.with_smoothed_action):
+        if self._all_columns and not self._appended:
             return self.full_obs[i].astype(np.float32)
         return self.obs[i].astype(np.float32)
 

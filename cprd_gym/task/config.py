@@ -38,6 +38,10 @@ CONTEXT_FIELDS = (
 CONTEXT_NAMES = tuple(f[0] for f in CONTEXT_FIELDS)
 # Appended after the context fields when ``integral_smoothing`` > 0: the state of the action's filter.
 SMOOTHED_ACTION_FIELD = ("smoothed_action", 3, "integral-mode action after its first-order filter", "-", 1.0)
+# Appended after the context fields by "full_gate": whether the integral_setpoint mode's residual acts in the
+# coming period (its gate under the guard, ``residual_gate``), which no other field shows (the gate reads the
+# guard's 10 s saturation filter).
+GATE_FIELD = ("residual_acting", 1, "1 if the residual acts in the coming period (its gate is open), else 0", "-", 1.0)
 # Observation sets: "errors" drops what says where the robot is and when (reference position, PD
 # command, saturation, phase), so that a policy must act on tracking errors and cannot key on the
 # task's layout. (A policy trained where motors never saturate leaves its saturation weights
@@ -62,6 +66,8 @@ OBSERVATION_SETS = {
     # "errors_context" without the saturation, for a policy under the integral guard: the guard holds
     # the loop where motors saturate, so in training the saturation's weights never see a consequence.
     "errors_context_nosat": (*_ERRORS, "residual", *CONTEXT_NAMES),
+    # "full" plus the residual's gate, for the integral_setpoint mode under the guard
+    "full_gate": (*(f[0] for f in OBS_FIELDS), GATE_FIELD[0]),
 }
 
 
@@ -176,7 +182,9 @@ class TaskConfig:
         None or False (off), True (the documented defaults) or a mapping of its fields.
     :param observe: observation set, ``"full"`` (every field of ``OBS_FIELDS``) or ``"errors"``
         (without the reference position, the PD command, saturation and the phase), ``"errors_sat"``,
-        ``"errors_context"`` or ``"errors_context_nosat"`` (``OBSERVATION_SETS``).
+        ``"errors_context"``, ``"errors_context_nosat"`` or ``"full_gate"`` (``"full"`` and, last,
+        ``residual_acting``, 1 where the ``integral_setpoint`` mode's residual acts in the coming period, else
+        0; only for that mode under ``integral_guard``) (``OBSERVATION_SETS``).
     """
 
     scenario: Scenario | str = "default"
@@ -273,6 +281,12 @@ class TaskConfig:
         checked_weights(weights)
         if self.observe not in OBSERVATION_SETS:
             raise ValueError(f"observe must be one of {sorted(OBSERVATION_SETS)}, got {self.observe!r}")
+        gated = self.action_mode == "integral_setpoint" and self.integral_guard
+        if GATE_FIELD[0] in OBSERVATION_SETS[self.observe] and not gated:
+            raise ValueError(
+                f"observe={self.observe!r} needs action_mode='integral_setpoint' and integral_guard=True (its "
+                f"{GATE_FIELD[0]!r} field is that mode's gate), got {self.action_mode!r} and {self.integral_guard!r}"
+            )
         resolved = ResolvedTask(scenario, n_sub, slices, bound, randomization, weights)
         object.__setattr__(self, "_resolved", resolved)  # frozen: set once, here
 
