@@ -310,10 +310,12 @@ def _reference(t, traj, hint, seg, out):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _geometry(p0, p1, p2, v0, v1, v2, vec, a0, r0, L, U, J, jd):
+def _geometry(p0, p1, p2, v0, v1, v2, vec, a0, inv_r, L, U, J, jd, rates, Ld):
     """Lengths, unit vectors, J = diag(1/R) C U and Jdot p_dot at p for velocity v.
 
-    Anchors start at vec[a0], radii at vec[r0]. Fills L (4), U (4x3), J (3x3), jd (3).
+    Anchors start at vec[a0]; ``inv_r`` = (1/R_1, 1/R_2, 1/R_3), computed once per call of the caller.
+    Fills L (4), U (4x3), J (3x3), jd (3), and with ``rates`` (a literal, so the branch compiles away)
+    Ld (4) as :func:`_lengths` does, from the same lengths.
     """
     vv = v0 * v0 + v1 * v1 + v2 * v2
     for j in range(4):
@@ -323,13 +325,15 @@ def _geometry(p0, p1, p2, v0, v1, v2, vec, a0, r0, L, U, J, jd):
         lj = math.sqrt(x * x + y * y + z * z)
         il = 1.0 / lj
         L[j] = lj
+        if rates:
+            Ld[j] = (x * v0 + y * v1 + z * v2) / lj
         U[j, 0] = x * il
         U[j, 1] = y * il
         U[j, 2] = z * il
         along = U[j, 0] * v0 + U[j, 1] * v1 + U[j, 2] * v2
         U[j, 3] = (vv - along * along) * il  # column 3 holds the Jdot contribution of segment j
         U[j, 4] = along  # column 4 holds L_dot_j
-    i1, i2, i3 = 1.0 / vec[r0], 1.0 / vec[r0 + 1], 1.0 / vec[r0 + 2]
+    i1, i2, i3 = inv_r
     for k in range(3):
         hm = U[1, k] + U[2, k]
         mn = U[2, k] + U[3, k]
@@ -384,7 +388,7 @@ def _rope_force(x, k, v0, v1, v2, state, plant, J, ea, tau):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, L, U, J, jd, ten, fm, acc, thdd):
+def _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, inv_r, u, wind, L, U, J, jd, ten, fm, acc, thdd):
     """Elastic ropes: segment tensions, carrier and motor accelerations at the current state.
 
     Rope coordinate k has paid out the unstretched length l_k = R_k theta_k and spans x_k = (C L(p))_k;
@@ -395,10 +399,10 @@ def _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, L, U, J, jd, te
     generalized forces closest to those tensions, (C C^T)^-1 C T. All taut, the winches feel the
     potential-consistent f_k + EA eps_k^2 / 2 (-dV/dl of V = EA s^2 / (2 l)), so that the undamped,
     frictionless system conserves energy exactly; the extra term is O(eps) relative (< 1e-3 here).
-    Fills L, U, J, jd (geometry at p), ten (segment tensions), fm (winch forces), acc and thdd;
-    returns the number of slack segments.
+    Fills L, U, J, jd (geometry at p; ``inv_r`` the plant's inverse drum radii), ten (segment tensions),
+    fm (winch forces), acc and thdd; returns the number of slack segments.
     """
-    _geometry(p0, p1, p2, v0, v1, v2, plant, P_ANCHORS, P_R, L, U, J, jd)
+    _geometry(p0, p1, p2, v0, v1, v2, plant, P_ANCHORS, inv_r, L, U, J, jd, False, L)
     ea = plant[P_EA]
     tau = plant[P_TAU]
     f0, e0 = _rope_force(L[1] + L[2], 0, v0, v1, v2, state, plant, J, ea, tau)
@@ -518,10 +522,14 @@ def _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, inv_sr, mc, g, wi
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _elastic_dynamics(
-    p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd, md, ten
+    p0, p1, p2, v0, v1, v2, state, plant, u, wind, plant_geometry, rope_t, rope_fm, acc, thdd, md, ten
 ):
-    """Elastic ropes: explicit spring-damper forces (integrated in n_inner steps); returns slack count."""
-    n_slack = _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd)
+    """Elastic ropes: explicit spring-damper forces (integrated in n_inner steps); returns slack count.
+    ``plant_geometry`` = (L, U, J, jd, inverse drum radii)."""
+    Lp, Up, Jp, jdp, inv_r = plant_geometry
+    n_slack = _elastic_step(
+        p0, p1, p2, v0, v1, v2, state, plant, inv_r, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd
+    )
     for k in range(3):
         md[k] = -plant[P_R + k] * rope_fm[k]
     for j in range(4):
@@ -593,13 +601,15 @@ def _log_row(row, t, p0, p1, p2, v0, v1, v2, mc, g, acc, wind, ctrl, ref, Lq, Up
 @njit(cache=True, inline="always", error_model="numpy")
 def _integrate(p0, p1, p2, v0, v1, v2, state, plant, elastic, n_inner, h, u, wind, plant_geometry, rope, acc):
     """Semi-implicit Euler over one substep in ``n_inner`` steps of h (elastic ropes re-evaluate their
-    forces at each inner state); ``plant_geometry`` = (L, U, J, jd), ``rope`` = (tensions, winch forces,
-    motor accelerations)."""
-    Lp, Up, Jp, jdp = plant_geometry
+    forces at each inner state); ``plant_geometry`` = (L, U, J, jd, inverse drum radii), ``rope`` =
+    (tensions, winch forces, motor accelerations)."""
+    Lp, Up, Jp, jdp, inv_r = plant_geometry
     rope_t, rope_fm, thdd = rope
     for r in range(n_inner):
         if r > 0:  # elastic ropes only: re-evaluate the rope forces at the inner state
-            _elastic_step(p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd)
+            _elastic_step(
+                p0, p1, p2, v0, v1, v2, state, plant, inv_r, u, wind, Lp, Up, Jp, jdp, rope_t, rope_fm, acc, thdd
+            )
         v0 += acc[0] * h
         v1 += acc[1] * h
         v2 += acc[2] * h
@@ -709,8 +719,10 @@ def _add_gusts(t, spec, gust, n_gust, wind):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _coupled_reference_angles(Lq, Ldq, irq0, irq1, irq2, thr, thdr):
-    """Coupled frame (Example 1): theta^o = IK(p^o), theta_dot^o = J_d p_dot^o, from the model's lengths."""
+def _coupled_reference_angles(Lq, Ldq, irq, thr, thdr):
+    """Coupled frame (Example 1): theta^o = IK(p^o), theta_dot^o = J_d p_dot^o, from the model's lengths
+    (``irq`` its inverse drum radii)."""
+    irq0, irq1, irq2 = irq
     thr[0] = (Lq[1] + Lq[2]) * irq0
     thr[1] = (Lq[2] + Lq[3]) * irq1
     thr[2] = (Lq[0] + Lq[1] + Lq[2] + Lq[3]) * irq2
@@ -856,8 +868,8 @@ def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate,
     w1, w2 = 2.0 * math.pi * spec[W_F1], 2.0 * math.pi * spec[W_F2]
     box_d, box_s, box_v = plant[P_BOX], plant[P_BOX + 1], plant[P_BOX + 2]
     margin, z_min = plant[P_MARGIN], plant[P_Z_MIN]
-    irq0, irq1, irq2 = 1.0 / ctrl[Q_R], 1.0 / ctrl[Q_R + 1], 1.0 / ctrl[Q_R + 2]
-    ir0, ir1, ir2 = 1.0 / plant[P_R], 1.0 / plant[P_R + 1], 1.0 / plant[P_R + 2]
+    irq = (1.0 / ctrl[Q_R], 1.0 / ctrl[Q_R + 1], 1.0 / ctrl[Q_R + 2])  # inverse drum radii: model, plant
+    ir = (1.0 / plant[P_R], 1.0 / plant[P_R + 1], 1.0 / plant[P_R + 2])
     for k in range(3):  # motor constants
         jr[k] = plant[P_GV + k] / plant[P_SV + k] / share  # reflected rotor inertia / share
         drive[k] = 1.0 / (share * plant[P_SV + k])
@@ -877,12 +889,14 @@ def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate,
         t = step * dt
         # reference frame (the controller's model) -------------------------------------------------------
         hint = _reference(t, traj, hint, seg, ref)
-        if coupled:
+        if coupled and do_nominal:  # the model's lengths and their rates from one set of square roots
+            _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, True, Ldq)
+        elif coupled:
             _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Lq, Ldq)
-        if do_nominal or not coupled:
-            _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Q_R, Lq, Uq, Jq, jdq)
+        else:
+            _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, False, Ldq)
         if coupled:
-            _coupled_reference_angles(Lq, Ldq, irq0, irq1, irq2, thr, thdr)
+            _coupled_reference_angles(Lq, Ldq, irq, thr, thdr)
         else:
             _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
         if do_nominal:
@@ -892,10 +906,10 @@ def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate,
                 th[k] = state[S_THETA + k] + ctrl[Q_OFFSET + k]
                 thd[k] = state[S_THETA_DOT + k]
         else:
-            _geometry(p0, p1, p2, v0, v1, v2, plant, P_ANCHORS, P_R, Lp, Up, Jp, jdp)
-            th[0] = (Lp[1] + Lp[2]) * ir0 + ctrl[Q_OFFSET]
-            th[1] = (Lp[2] + Lp[3]) * ir1 + ctrl[Q_OFFSET + 1]
-            th[2] = (Lp[0] + Lp[1] + Lp[2] + Lp[3]) * ir2 + ctrl[Q_OFFSET + 2]
+            _geometry(p0, p1, p2, v0, v1, v2, plant, P_ANCHORS, ir, Lp, Up, Jp, jdp, False, Lp)
+            th[0] = (Lp[1] + Lp[2]) * ir[0] + ctrl[Q_OFFSET]
+            th[1] = (Lp[2] + Lp[3]) * ir[1] + ctrl[Q_OFFSET + 1]
+            th[2] = (Lp[0] + Lp[1] + Lp[2] + Lp[3]) * ir[2] + ctrl[Q_OFFSET + 2]
             for k in range(3):
                 thd[k] = Jp[k, 0] * v0 + Jp[k, 1] * v1 + Jp[k, 2] * v2
         mot_sq = _pd_law(i, delay, dt, state, ctrl, ff, umax, thr, thdr, th, thd, unom, du, dth, dth_rate, upd, u,
@@ -906,8 +920,8 @@ def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate,
         if n_gust > 0:
             _add_gusts(t, spec, gust, n_gust, wind)
         if elastic:
-            n_slack = _elastic_dynamics(p0, p1, p2, v0, v1, v2, state, plant, u, wind, Lp, Up, Jp, jdp, rope_t,
-                                        rope_fm, acc, thdd_e, md, ten)
+            n_slack = _elastic_dynamics(p0, p1, p2, v0, v1, v2, state, plant, u, wind, (Lp, Up, Jp, jdp, ir),
+                                        rope_t, rope_fm, acc, thdd_e, md, ten)
         else:
             _rigid_dynamics(u, thd, plant, Jp, jdp, jr, drive, inv_sv, rope, mc, g, wind, M, b, acc, md, ten)
             n_slack = 0
@@ -922,7 +936,7 @@ def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate,
                 state[S_THETA_REF + k] += thdr[k] * dt
         h = dt / n_inner  # integration: the rigid model and default elastic ropes take one step of dt
         p0, p1, p2, v0, v1, v2 = _integrate(p0, p1, p2, v0, v1, v2, state, plant, elastic, n_inner, h, u, wind,
-                                            (Lp, Up, Jp, jdp), (rope_t, rope_fm, thdd_e), acc)
+                                            (Lp, Up, Jp, jdp, ir), (rope_t, rope_fm, thdd_e), acc)
         step, done = step + 1.0, done + 1
         status = _check_status(p0, p1, p2, v0, v1, v2, Jp, (box_d, box_s, box_v, margin, z_min), plant[P_DET_MIN])
     # fmt: on
@@ -1150,7 +1164,8 @@ def _offset_to_motor_residual(row, cfg, period, Lq, Uq, Jq, jdq):
     mode the offset is the loop's (``offset``) and the setpoint residual is added to its image."""
     ctrl = row[M_Q0:M_Q1]
     p0, p1, p2 = row[M_A0 + A_P_REF], row[M_A0 + A_P_REF + 1], row[M_A0 + A_P_REF + 2]
-    _geometry(p0, p1, p2, 0.0, 0.0, 0.0, ctrl, Q_ANCHORS, Q_R, Lq, Uq, Jq, jdq)
+    inv_r = (1.0 / ctrl[Q_R], 1.0 / ctrl[Q_R + 1], 1.0 / ctrl[Q_R + 2])
+    _geometry(p0, p1, p2, 0.0, 0.0, 0.0, ctrl, Q_ANCHORS, inv_r, Lq, Uq, Jq, jdq, False, Lq)
     combined = cfg[C_MODE] == MODE_INTEGRAL_SETPOINT
     for k in range(3):
         if combined:  # the loop's offset (one bound for the three axes), then the setpoint residual
