@@ -142,3 +142,24 @@ def test_full_gate_observes_the_residuals_gate_for_the_coming_period():
     assert 0 < np.mean(gates) < 1
     with pytest.raises(ValueError, match="observe='full_gate' needs action_mode='integral_setpoint'"):
         gym.make("CPRD-v0", observe="full_gate")
+
+
+def test_idle_effort_charges_the_chosen_action_where_the_gate_is_closed():
+    """``reward_weights.idle_effort``: the same episode, the reward lower by w mean(a^2) exactly on the steps whose
+    gate was closed (the observed ``residual_acting`` before the step is 0), unchanged where the residual acts."""
+    kwargs = {**RESIDUAL_FORMULATION, "observe": "full_gate", "residual_gate": "saturation"}
+    plain = gym.make("CPRD-Saturating-v0", **kwargs)
+    charged = gym.make("CPRD-Saturating-v0", **{**kwargs, "reward_weights": {"error_scale": 0.0002, "idle_effort": 1}})
+    obs_p, _ = plain.reset(seed=4)
+    obs_c, _ = charged.reset(seed=4)
+    action = np.array([0.5, -0.5, 0.25], np.float32)
+    closed = []
+    for _ in range(40):
+        closed.append(obs_c[-1] == 0)
+        obs_p, reward_p, *_, info_p = plain.step(action)
+        obs_c, reward_c, *_, info_c = charged.step(action)
+        np.testing.assert_array_equal(obs_p, obs_c)
+        charge = -np.mean(action.astype(np.float64) ** 2) if closed[-1] else 0.0
+        assert reward_c - reward_p == pytest.approx(charge, abs=1e-12)
+        assert info_c["reward_terms"]["effort"] - info_p["reward_terms"]["effort"] == pytest.approx(charge, abs=1e-12)
+    assert any(closed) and not all(closed)

@@ -116,7 +116,9 @@ class CPRDEnv(gym.Env):
     | ``failure`` | -w once, when the episode terminates on a failure | 50 |
 
     ``effort`` and ``rate`` see the applied action: the guard's on held steps, the filter's output with
-    ``integral_smoothing``. e_PD is the error of a PD-only shadow rollout driven by the same disturbance
+    ``integral_smoothing``. In ``integral_setpoint`` mode under the guard, ``reward_weights={"idle_effort": w}``
+    (default 0) adds to ``effort`` -w mean(a^2) of the chosen action on the steps whose residual's gate is
+    closed, where the action does nothing. e_PD is the error of a PD-only shadow rollout driven by the same disturbance
     realisation.
     ``tracking`` is the default: it needs no shadow rollout (half the physics per step) and differs
     from ``pd_relative`` only by a term the agent cannot influence (PD's error depends on the episode's

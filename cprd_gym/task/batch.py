@@ -353,6 +353,7 @@ class TaskBatch:
                 self.smoothed_action += self.smoothing_alpha * (actions - self.smoothed_action)
                 actions = self.smoothed_action.copy()
             if self.fixed_loop and self.guard is not None:
+                chosen, idle = actions, ~self.guard.residual_acting
                 actions = self._fixed_loop_actions(actions)
             elif self.guard is not None:
                 actions = self.guard.gate(actions)
@@ -369,11 +370,20 @@ class TaskBatch:
             self.terms,
             self.reward,
         )
+        if stepped and self.weights.idle_effort > 0 and self.fixed_loop and self.guard is not None:
+            self._charge_idle_actions(chosen, idle)
         if stepped and self.with_context:
             self._update_context()
         if stepped and self.guard is not None:
             self.guard.update(self._measurement(slice(0, self.num)))
         return stepped
+
+    def _charge_idle_actions(self, chosen: np.ndarray, idle: np.ndarray) -> None:
+        """The ``idle_effort`` reward weight: -w mean(a^2) of the chosen actions of the systems whose residual's
+        gate was closed this step, added to their ``effort`` term and their reward."""
+        charge = np.where(idle, -self.weights.idle_effort * np.mean(chosen * chosen, axis=1), 0.0)
+        self.terms[: self.num, K.T_EFFORT] += charge
+        self.reward[: self.num] += charge
 
     def _fixed_loop_actions(self, actions: np.ndarray) -> np.ndarray:
         """``integral_setpoint`` mode under the guard: the loop's gain this period (``integral_gain``, 0 where

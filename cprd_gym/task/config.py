@@ -81,6 +81,11 @@ class RewardWeights:
     :param rate: weight of -mean((a - a_prev)^2), against chattering.
     :param saturation: weight of -mean fraction of the period the motors were saturated.
     :param failure: penalty when the episode terminates on a failure.
+    :param idle_effort: ``integral_setpoint`` mode under the guard: weight of -mean(a^2) of the action the
+        agent chose on the steps where the residual's gate is closed (the action does nothing there; the
+        ``effort`` term sees the applied 0), added to the ``effort`` term, so that a policy learns to output
+        0 where its action has no consequence instead of whatever its critic's noise suggests; 0 (the
+        default) charges nothing.
     """
 
     tracking: float = 1.0
@@ -89,6 +94,7 @@ class RewardWeights:
     rate: float = 0.1
     saturation: float = 1.0
     failure: float = 50.0
+    idle_effort: float = 0.0
 
 
 class ResolvedTask(NamedTuple):
