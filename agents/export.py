@@ -103,17 +103,17 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
     import cprd_gym
     from cprd_gym.physics.kernel import CFG, OBS_CLIP
     from cprd_gym.task.batch import CONTEXT_FIELDS, OBS_FIELDS, OBSERVATION_SETS, PRIVILEGED_FIELD, task_from_env_kwargs
+    from cprd_gym.task.config import GATE_FIELD
     from cprd_gym.task.formulation import benchmark_scenario
 
     kwargs = {"scenario": cprd_gym.ENV_IDS[benchmark_scenario(env_id)], **ctrl.env_kwargs}
     task = task_from_env_kwargs(1, kwargs)
-    if task.with_gate:
-        raise ValueError("export does not support observe='full_gate' yet (agents.rig builds no residual_acting field)")
     if task.with_smoothed_action:
         raise ValueError("export does not support integral_smoothing > 0 yet (agents.rig has no action filter)")
     chosen = OBSERVATION_SETS[task.observe]
     fields = [f for f in OBS_FIELDS if f[0] in chosen] + ([PRIVILEGED_FIELD] if task.privileged else [])
     fields += list(CONTEXT_FIELDS) if task.with_context else []  # the task layer appends them last
+    fields += [GATE_FIELD] if task.with_gate else []  # then the residual's gate (agents.rig.Guard.observed_fields)
     prm = task.scenario.params
     model = task.scenario.nominal  # the PD's model (the guard's J_d); a rig has its own calibration
     return {

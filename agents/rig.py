@@ -314,6 +314,12 @@ class Guard:
         """Whether the integral loop is held now (the env's ``info["integral_guard_holding"]``)."""
         return bool(self.filters.holding[0])
 
+    def observed_fields(self) -> dict[str, np.ndarray]:
+        """The guard's observation field for :func:`build_observation` (``observe="full_gate"``):
+        ``residual_acting``, 1 where the ``integral_setpoint`` residual acts in the coming period, else 0.
+        Call it after :meth:`reset` or :meth:`update`, as the env builds it after its guard's update."""
+        return {"residual_acting": np.array([float(self.filters.residual_acting[0])])}
+
     def gate(self, action: np.ndarray) -> np.ndarray:
         """The action the loop gets: in ``integral`` mode the action of gain 0 while held, else the
         policy's; in ``integral_setpoint`` mode the policy's where the spec's ``residual_gate`` lets the

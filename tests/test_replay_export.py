@@ -254,9 +254,11 @@ def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int, cam
     loop.reset()
     if guard is not None:
         guard.reset(*guard_samples(env))
-    context = rig.ContextFilter(spec) if "error_trend" in [f["name"] for f in spec.fields] else None
+    names = [f["name"] for f in spec.fields]
+    context = rig.ContextFilter(spec) if "error_trend" in names else None
     fields = env_fields(env)
     fields |= context.reset(fields["pos_error"]) if context else {}
+    fields |= guard.observed_fields() if "residual_acting" in names else {}
     done, held = False, []
     while not done:
         obs = rig.build_observation(fields, spec)
@@ -283,6 +285,7 @@ def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int, cam
             guard.update(*guard_samples(env))
         fields = env_fields(env)
         fields |= context.update(fields["pos_error"]) if context else {}
+        fields |= guard.observed_fields() if "residual_acting" in names else {}
         np.testing.assert_allclose(loop.residual, task.residual[0], atol=1e-8, rtol=0)  # of the bound: |residual| <= 1
         if spec.action_mode == "integral_setpoint":
             np.testing.assert_allclose(loop.offset, task.offset[0], atol=1e-8, rtol=0)
@@ -363,19 +366,20 @@ def test_rig_guard_gates_the_loop_as_the_env_does(scenario, integral_period, bas
 
 
 @pytest.mark.parametrize(
-    ("scenario", "gate", "seed"),
-    [("CPRD-v0", "engaged_saturation", 3), ("CPRD-Paper2-v0", "engaged_saturation", 3),
-     ("CPRD-Saturating-v0", "saturation", 4)],
+    ("scenario", "gate", "seed", "observe"),
+    [("CPRD-v0", "engaged_saturation", 3, "full"), ("CPRD-Paper2-v0", "engaged_saturation", 3, "full"),
+     ("CPRD-Saturating-v0", "saturation", 4, "full"), ("CPRD-Saturating-v0", "saturation", 4, "full_gate")],
 )  # fmt: skip
-def test_rig_runs_the_fixed_loop_and_the_residual_of_the_integral_setpoint_mode(scenario, gate, seed):
+def test_rig_runs_the_fixed_loop_and_the_residual_of_the_integral_setpoint_mode(scenario, gate, seed, observe):
     """C15's mode (``integral_setpoint``) with one loop sample per decision: the rig's guard holds the loop and
     gates the residual where the env's does (noisy CPRD-v0: the loop released once the latch engaged, the
     residual off; CPRD-Paper2-v0: the residual acting while the motors saturate, then the loop;
-    CPRD-Saturating-v0 with ``residual_gate="saturation"``: the residual acting before the latch engages);
-    residual, loop offset and ramp stay the env's."""
+    CPRD-Saturating-v0 with ``residual_gate="saturation"``: the residual acting before the latch engages,
+    also with the gate observed, ``observe="full_gate"``, the rig's ``Guard.observed_fields``); residual, loop
+    offset and ramp stay the env's."""
     from cprd_gym.task.formulation import RESIDUAL_FORMULATION
 
-    kwargs = {**RESIDUAL_FORMULATION, "integral_period": None, "residual_gate": gate}
+    kwargs = {**RESIDUAL_FORMULATION, "integral_period": None, "residual_gate": gate, "observe": observe}
     meta = export.rig_metadata(Controller("x", PDPolicy(), kwargs), scenario)
     spec = rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in meta.items()})
     assert spec.action_mode == "integral_setpoint" and meta["action"]["bound_unit"] == "rad"
