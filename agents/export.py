@@ -39,7 +39,7 @@ ACTION_MEANING = {
     "integral_setpoint": "motor-angle residual / bound, filtered with alpha per period, added to theta^o [rad], "
     "beside a fixed integral loop on the measured Cartesian error: d(dp)/dt = -integral_gain e (0 while the guard "
     "holds it), |dp| <= offset_bound [m], sampled every integral_period [s]; theta^o gets J_d(p_ref) dp + residual; "
-    "with the guard the residual is 0 except where its latch has engaged and the motors saturated recently",
+    "with the guard the residual is 0 except where action.guard.residual_gate lets it act (guard.rule)",
     "voltage": "voltage residual / bound, filtered with alpha per period, added to the PD's voltage before "
     "saturation [V]",
 }
@@ -103,7 +103,7 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
     import cprd_gym
     from cprd_gym.physics.kernel import CFG, OBS_CLIP
     from cprd_gym.task.batch import CONTEXT_FIELDS, OBS_FIELDS, OBSERVATION_SETS, PRIVILEGED_FIELD, task_from_env_kwargs
-    from cprd_gym.task.config import GATE_FIELD
+    from cprd_gym.task.config import GATE_FIELD, LOOP_MODES
     from cprd_gym.task.formulation import benchmark_scenario
 
     kwargs = {"scenario": cprd_gym.ENV_IDS[benchmark_scenario(env_id)], **ctrl.env_kwargs}
@@ -135,7 +135,7 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
             "integral_gain": float(task.cfg[CFG["integral_gain"]]),
             "integral_map": task.integral_map,
             "integral_log_range": float(task.cfg[CFG["integral_log_range"]]),
-            "integral_period": task.integral_period if task.action_mode in ("integral", "integral_setpoint") else None,
+            "integral_period": task.integral_period if task.action_mode in LOOP_MODES else None,
             "offset_bound": float(task.cfg[CFG["offset_bound"]]) if task.fixed_loop else None,
             "integral_dead_zone": float(task.cfg[CFG["integral_dead_zone"]]),
             "integral_base_gain": float(task.cfg[CFG["integral_base_gain"]]),

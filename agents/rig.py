@@ -12,8 +12,8 @@ every agent period, the rig does what the env does (``cprd_gym.physics.kernel.ob
 3. the policy: ``action = session.run(None, {"observation": obs[None]})[0][0]``;
 4. :class:`Guard` (models trained with ``integral_guard=True``): the action of a held loop becomes 0 (-1 with
    a base gain: gain 0 either way; the same filters as the env's, :mod:`cprd_gym.task.guard`, on the rig's
-   samples); in ``integral_setpoint`` mode the residual action is 0 except where the latch has engaged and
-   the motors saturated recently, and a held loop's gain is 0 (``ResidualLoop.step(..., loop_held=guard.holding)``);
+   samples); in ``integral_setpoint`` mode the residual action is 0 except where the spec's ``residual_gate``
+   lets it act, and a held loop's gain is 0 (``ResidualLoop.step(..., loop_held=guard.holding)``);
 5. :class:`ResidualLoop`: the action drives the residual the PD gets over the next period, as in the
    env: ``integral`` and ``cartesian`` modes integrate a Cartesian offset dp of the reference (the PD's
    motor-angle reference gets J_model(p_ref) dp, ramped linearly across the period), ``setpoint`` a
@@ -33,7 +33,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 METADATA_PREFIX = "cprd."
-LOOP_MODES = ("integral", "integral_setpoint")  # the action modes with an integral loop on the camera error
+# The rig's copies of cprd_gym.task.config.LOOP_MODES (the modes with an integral loop on the camera error;
+# tests/test_replay_export.py keeps them equal: the rig imports nothing of cprd_gym at load time) and of the
+# modes whose residual is a Cartesian offset dp of the reference.
+LOOP_MODES = ("integral", "integral_setpoint")
+OFFSET_MODES = ("integral", "cartesian", "integral_setpoint")
 
 
 @dataclass(frozen=True)
@@ -382,7 +386,7 @@ class ResidualLoop:
         :param loop_held: ``integral_setpoint`` mode: the guard holds the loop this period (``Guard.holding``).
         """
         spec = self.spec
-        if jacobian is None and spec.action_mode in ("integral", "cartesian", "integral_setpoint"):
+        if jacobian is None and spec.action_mode in OFFSET_MODES:
             raise ValueError(f"step needs the model Jacobian at p_ref in {spec.action_mode!r} mode")
         a = np.clip(np.asarray(action, dtype=np.float64).reshape(3), -1.0, 1.0)
         if not np.all(np.isfinite(a)):
@@ -477,7 +481,7 @@ class ResidualLoop:
         if spec.action_mode == "setpoint":
             self._ramp_start = self.previous * spec.bound
             self._ramp_rate = (self.residual - self.previous) * spec.bound / spec.agent_period
-        elif spec.action_mode in ("integral", "cartesian", "integral_setpoint"):
+        elif spec.action_mode in OFFSET_MODES:
             target = np.asarray(jacobian, dtype=np.float64) @ self.cartesian_offset  # J_d dp, first order in dp
             if spec.action_mode == "integral_setpoint":
                 target = target + self.residual * spec.bound

@@ -268,7 +268,7 @@ def drive(env, loop: rig.ResidualLoop, spec: rig.RigSpec, policy, seed: int, cam
         if guard is not None:
             assert guard.holding == info["integral_guard_holding"]
         applied = action if guard is None else guard.gate(action)  # the env gates its own
-        jac = model_jacobian(env) if spec.action_mode in ("integral", "cartesian", "integral_setpoint") else None
+        jac = model_jacobian(env) if spec.action_mode in rig.OFFSET_MODES else None
         loop_held = guard is not None and guard.holding
         loop.step(applied, obs, jac, loop_held=loop_held)
         if camera is not None:
@@ -315,6 +315,12 @@ def test_rig_loop_driven_by_the_onnx_file_reproduces_the_env_episode(run_dir, on
     camera = gym.make("CPRD-Paper2-v0", **twin) if spec.integral_samples > 1 else None
     held = drive(env, rig.ResidualLoop(spec), spec, policy, seed=7, camera=camera, guard=rig.Guard(spec))
     assert len(held) == 80 and not all(held) and np.abs(env.unwrapped.task.residual[0]).max() > 1e-6
+
+
+def test_the_rigs_mode_sets_are_the_task_layers():
+    from cprd_gym.task.config import ACTION_MODES, LOOP_MODES
+
+    assert rig.LOOP_MODES == LOOP_MODES and set(rig.OFFSET_MODES) <= set(ACTION_MODES)
 
 
 @pytest.mark.parametrize("mode", ["cartesian", "setpoint", "voltage"])

@@ -45,6 +45,7 @@ from cprd_gym.task.config import (
     CONTEXT_TAU,
     GATE_FIELD,
     INTEGRAL_MAPS,
+    LOOP_MODES,
     MAX_AGENT_PERIOD,
     OBSERVATION_SETS,
     REWARD_MODES,
@@ -145,7 +146,7 @@ class TaskBatch:
         self.integral_slices = resolved.integral_slices
         self.integral_period = self.agent_period / self.integral_slices
         self.fixed_loop = self.action_mode == "integral_setpoint"  # a fixed-gain loop beside the residual
-        guarded = config.integral_guard and self.action_mode in ("integral", "integral_setpoint")
+        guarded = config.integral_guard and self.action_mode in LOOP_MODES
         guard_args = (
             num,
             self.agent_period,
@@ -353,8 +354,8 @@ class TaskBatch:
                 self.smoothed_action += self.smoothing_alpha * (actions - self.smoothed_action)
                 actions = self.smoothed_action.copy()
             if self.fixed_loop and self.guard is not None:
-                chosen, idle = actions, ~self.guard.residual_acting
-                actions = self._fixed_loop_actions(actions)
+                chosen, acting = actions, self.guard.residual_acting
+                actions = self._fixed_loop_actions(actions, acting)
             elif self.guard is not None:
                 actions = self.guard.gate(actions)
         stepped = task_step(
@@ -371,7 +372,7 @@ class TaskBatch:
             self.reward,
         )
         if stepped and self.weights.idle_effort > 0 and self.fixed_loop and self.guard is not None:
-            self._charge_idle_actions(chosen, idle)
+            self._charge_idle_actions(chosen, ~acting)
         if stepped and self.with_context:
             self._update_context()
         if stepped and self.guard is not None:
@@ -385,12 +386,12 @@ class TaskBatch:
         self.terms[: self.num, K.T_EFFORT] += charge
         self.reward[: self.num] += charge
 
-    def _fixed_loop_actions(self, actions: np.ndarray) -> np.ndarray:
+    def _fixed_loop_actions(self, actions: np.ndarray, acting: np.ndarray) -> np.ndarray:
         """``integral_setpoint`` mode under the guard: the loop's gain this period (``integral_gain``, 0 where
-        the guard holds the loop) and the residual actions, zero except where ``guard.residual_acting``
-        (where the guard holds the loop for saturation, the residual acts instead)."""
+        the guard holds the loop) and the residual actions, zero except where ``acting`` (the guard's
+        ``residual_acting``: where it holds the loop for saturation, the residual acts instead)."""
         self.loop_gain[:] = np.where(self.guard.holding, 0.0, self.integral_gain)
-        return np.where(self.guard.residual_acting[:, None], actions, 0.0)
+        return np.where(acting[:, None], actions, 0.0)
 
     def _counted_clip(self, actions: np.ndarray) -> np.ndarray:
         """The agent's actions clipped to +-1, each system's clip counted (``info["clipped_actions"]``)."""

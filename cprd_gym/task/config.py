@@ -23,6 +23,7 @@ from cprd_gym.task.guard import ENGAGE_LIMIT, RESIDUAL_GATES
 from cprd_gym.task.scenarios import SCENARIOS, Randomization, Scenario
 
 ACTION_MODES = ("cartesian", "integral", "integral_setpoint", "setpoint", "voltage")
+LOOP_MODES = ("integral", "integral_setpoint")  # the action modes with an integral loop on the camera error
 INTEGRAL_MAPS = ("linear", "log")
 INTEGRAL_AXES = ("independent", "shared")
 REWARD_MODES = ("tracking", "pd_relative")
@@ -394,7 +395,7 @@ def integral_slices(integral_period: object, agent_period: float, n_sub: int, ac
         return 1
     if not is_finite_number(integral_period) or integral_period <= 0:
         raise ValueError(f"integral_period must be None or a number > 0 s, got {integral_period!r}")
-    if action_mode not in ("integral", "integral_setpoint"):  # the others have no loop (a formulation may carry it)
+    if action_mode not in LOOP_MODES:  # the others have no loop (a registered formulation may carry it)
         return 1
     slices = round(agent_period / integral_period)
     if slices < 1 or abs(slices * integral_period - agent_period) > 1e-9 * agent_period or n_sub % slices:
