@@ -272,8 +272,9 @@ def _segment(traj, hint, seg):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _reference(t, traj, hint, seg, out):
-    """Trapezoidal reference at t: writes p, p_dot, p_ddot into out (layout ``REF``); returns the segment hint."""
+def _next_segment(t, traj, hint, seg):
+    """The move under way at t from move ``hint`` on, its constants cached in seg when it changed;
+    returns (hint, changed)."""
     nseg = int(traj[TRAJ_N_MOVES])
     moved = False
     while hint + 1 < nseg and t >= traj[TRAJ_MOVES + (hint + 1) * SW + MV_T0]:
@@ -281,6 +282,14 @@ def _reference(t, traj, hint, seg, out):
         moved = True
     if moved:
         _segment(traj, hint, seg)
+    return hint, moved
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _reference(t, seg, out):
+    """Trapezoidal reference of the move cached in seg (layout ``SEG``) at t: writes p, p_dot, p_ddot
+    into out (layout ``REF``); returns True when the move has ended (out then holds its end point at
+    rest, and stays so until the next move starts)."""
     T, ta, length, vmax, acc = seg[SG_T], seg[SG_TA], seg[SG_LENGTH], seg[SG_VMAX], seg[SG_ACC]
     tau = t - seg[SG_T0]
     if tau < 0.0:
@@ -290,6 +299,7 @@ def _reference(t, traj, hint, seg, out):
     s = length
     sd = 0.0
     sdd = 0.0
+    ended = False
     if tau < ta:
         s = 0.5 * acc * tau * tau
         sd = acc * tau
@@ -302,11 +312,13 @@ def _reference(t, traj, hint, seg, out):
         s = length - 0.5 * acc * r * r
         sd = acc * r
         sdd = -acc
+    else:
+        ended = True
     for k in range(3):
         out[REF_POS + k] = seg[SG_P0 + k] + s * seg[SG_UNIT + k]
         out[REF_VEL + k] = sd * seg[SG_UNIT + k]
         out[REF_ACC + k] = sdd * seg[SG_UNIT + k]
-    return hint
+    return ended
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -881,26 +893,32 @@ def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate,
     step, hint, status = state[S_STEP], int(state[S_SEGMENT]), int(state[S_STATUS])
     _segment(traj, hint, seg)
     sat0, sat1, sat2, sq_sum, max_err, min_t, slack, energy = 0.0, 0.0, 0.0, 0.0, 0.0, math.inf, 0.0, 0.0
-    mot_sq, done = 0.0, 0
+    mot_sq, done, ended = 0.0, 0, False
     # fmt: off
     for i in range(n_sub):
         if status != STATUS_OK:
             break
         t = step * dt
-        # reference frame (the controller's model) -------------------------------------------------------
-        hint = _reference(t, traj, hint, seg, ref)
-        if coupled and do_nominal:  # the model's lengths and their rates from one set of square roots
-            _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, True, Ldq)
-        elif coupled:
-            _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Lq, Ldq)
-        else:
-            _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, False, Ldq)
-        if coupled:
-            _coupled_reference_angles(Lq, Ldq, irq, thr, thdr)
-        else:
+        # reference frame (the controller's model); while a move has ended its values do not change ------
+        hint, moved = _next_segment(t, traj, hint, seg)
+        if moved or not ended:
+            ended = _reference(t, seg, ref)
+            if coupled and do_nominal:  # the model's lengths and their rates from one set of square roots
+                _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, True,
+                          Ldq)
+            elif coupled:
+                _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Lq, Ldq)
+            else:
+                _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, False,
+                          Ldq)
+            if coupled:
+                _coupled_reference_angles(Lq, Ldq, irq, thr, thdr)
+            else:
+                _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
+            if do_nominal:
+                _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b, acc, unom, mdn)
+        elif not coupled:  # theta^o is integrated in the state
             _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
-        if do_nominal:
-            _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b, acc, unom, mdn)
         if elastic:  # measurement: encoders (true angle + homing offset) and motor rates
             for k in range(3):
                 th[k] = state[S_THETA + k] + ctrl[Q_OFFSET + k]
@@ -1027,7 +1045,7 @@ def _reference_at(traj, t, seg, out):
     while hint + 1 < nseg and t >= traj[TRAJ_MOVES + (hint + 1) * SW + MV_T0]:
         hint += 1
     _segment(traj, hint, seg)
-    _reference(t, traj, hint, seg, out)
+    _reference(t, seg, out)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
