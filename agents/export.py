@@ -110,6 +110,11 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
     task = task_from_env_kwargs(1, kwargs)
     if task.with_smoothed_action:
         raise ValueError("export does not support integral_smoothing > 0 yet (agents.rig has no action filter)")
+    if task.guard is not None and task.guard.residual_gate == "anticipation":
+        raise ValueError(
+            "export does not support residual_gate='anticipation' yet (agents.rig does not compute the model's "
+            "nominal voltage along the plan); supported: 'engaged_saturation', 'saturation'"
+        )
     chosen = OBSERVATION_SETS[task.observe]
     fields = [f for f in OBS_FIELDS if f[0] in chosen] + ([PRIVILEGED_FIELD] if task.privileged else [])
     fields += list(CONTEXT_FIELDS) if task.with_context else []  # the task layer appends them last

@@ -286,6 +286,11 @@ class Guard:
             raise ValueError(
                 f"anchors must be 4 x 3 and radii 3 values, got {self.anchors.shape} and {self.radii.shape}"
             )
+        if spec.residual_gate == "anticipation":
+            raise ValueError(
+                "Guard does not support residual_gate='anticipation' (it would need the model's nominal voltage "
+                "along the plan); supported: 'engaged_saturation', 'saturation'"
+            )
         limit = ENGAGE_LIMIT if spec.integral_engage_limit is None else float(spec.integral_engage_limit)
         self.filters = IntegralGuard(1, spec.agent_period, spec.integral_base_gain, limit, spec.residual_gate)
         self.fixed_loop = spec.action_mode == "integral_setpoint"

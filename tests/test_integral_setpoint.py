@@ -7,9 +7,11 @@ import numpy as np
 import pytest
 
 import cprd_gym  # noqa: F401 - registers the env ids
-from cprd_gym.physics.kernel import OBS_FIELDS
+from cprd_gym.physics.dynamics import ideal_voltage_along
+from cprd_gym.physics.kernel import DEMAND_AHEAD_TIMES, OBS_FIELDS, S_STEP
 from cprd_gym.task.batch import TaskBatch
 from cprd_gym.task.formulation import DEFAULT_FORMULATION, RESIDUAL_FORMULATION
+from cprd_gym.task.guard import ANTICIPATION_LIMIT
 
 # the loop of gain 7 /s in the integral mode: integral_gain 7 at action 1 (0.7 x 10 would differ in the last bit)
 GAIN_LOOP = {**DEFAULT_FORMULATION, "observe": "full", "integral_gain": 7.0}
@@ -118,8 +120,46 @@ def test_the_saturation_gate_lets_the_residual_act_before_the_latch_engages():
     assert all(np.array_equal(a[0], b[0]) for a, b in zip(zero, full, strict=True))
 
 
+def test_demand_ahead_is_the_models_nominal_voltage_along_the_plan():
+    """``kernel.demand_ahead``: the largest |u^o| / u_max over the motors at DEMAND_AHEAD_TIMES ahead, u^o the
+    controller model's windless inverse dynamics along the reference (the numpy ``ideal_voltage_along``)."""
+    env = gym.make("CPRD-Saturating-v0", **RESIDUAL_FORMULATION, residual_gate="anticipation")
+    env.reset(seed=4)
+    task = env.unwrapped.task
+    episode = task.episodes[0]
+    model = episode.controller.model or episode.plant
+    for _ in range(30):
+        env.step(np.zeros(3, np.float32))
+        t = task.states[0, S_STEP] * episode.plant.dt  # the system's own clock, as the kernel reads it
+        p, p_dot, p_ddot = episode.trajectory(t + np.array(DEMAND_AHEAD_TIMES))
+        nominal = ideal_voltage_along(p, p_dot, p_ddot, model)
+        expected = np.abs(nominal).max() / episode.plant.u_max
+        assert task.guard.demand_ahead[0] == pytest.approx(expected, rel=1e-9)
+
+
+def test_the_anticipation_gate_opens_before_the_motors_saturate_and_nowhere_else():
+    """With ``residual_gate="anticipation"`` the residual acts where the plan's demand ahead exceeds
+    ANTICIPATION_LIMIT: on a CPRD-Saturating-v0 episode (seed 4) from a step before the first saturated one; on a
+    CPRD-v0 episode, whose moves ask at most about half the voltage limit, never (any action is the zero action)."""
+    kwargs = {**RESIDUAL_FORMULATION, "observe": "full_gate", "residual_gate": "anticipation"}
+    env = gym.make("CPRD-Saturating-v0", **kwargs)
+    obs, _ = env.reset(seed=4)
+    task, gates, saturated = env.unwrapped.task, [], []
+    for _ in range(80):
+        assert obs[-1] == float(task.guard.demand_ahead[0] > ANTICIPATION_LIMIT)
+        gates.append(obs[-1])
+        obs, *_, info = env.step(np.zeros(3, np.float32))
+        saturated.append(bool(np.any(info["saturated"])))
+    assert True in saturated and gates.index(1.0) < saturated.index(True)
+    zero = rollout("CPRD-v0", kwargs, 0.0, steps=200, seed=5)
+    full = rollout("CPRD-v0", kwargs, 1.0, steps=200, seed=5)
+    assert all(np.array_equal(a[0], b[0]) for a, b in zip(zero, full, strict=True))
+
+
 def test_an_unknown_residual_gate_is_refused_by_name():
-    with pytest.raises(ValueError, match=r"residual_gate must be one of \('engaged_saturation', 'saturation'\)"):
+    with pytest.raises(
+        ValueError, match=r"residual_gate must be one of \('engaged_saturation', 'saturation', 'anticipation'\)"
+    ):
         gym.make("CPRD-v0", **RESIDUAL_FORMULATION, residual_gate="latch")
 
 

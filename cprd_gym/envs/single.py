@@ -53,8 +53,9 @@ class CPRDEnv(gym.Env):
     observed ``residual``; within an agent period the residual's change ramps over the first loop
     sample); a zero action is that classical loop. With ``integral_guard`` the guard holds the loop
     (gain 0, offset kept) as in ``integral`` mode, and the residual is zero except where its latch has
-    engaged and the motors saturated recently (``guard.saturating``), or with ``residual_gate="saturation"``
-    wherever they saturated recently.
+    engaged and the motors saturated recently (``guard.saturating``), with ``residual_gate="saturation"``
+    wherever they saturated recently, with ``residual_gate="anticipation"`` where the plan will ask more than
+    0.7 u_max of them within 0.3 s (the controller model's u^o along the reference).
 
     Motor-angle residuals ramp linearly across each period, so they never step; their rate is not
     fed to the PD's velocity reference, so the PD's velocity term damps fast residual changes instead

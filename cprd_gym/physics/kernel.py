@@ -1161,6 +1161,39 @@ C_INTEGRAL_GAIN, C_INTEGRAL_LOG_RANGE, C_INTEGRAL_SLICES, C_INTEGRAL_DEAD_ZONE, 
 # reward weights inside cfg's "weights" block (RewardWeights' field order)
 C_W_TRACKING, C_W_ERROR_SCALE, C_W_EFFORT, C_W_RATE, C_W_SATURATION, C_W_FAILURE = (C_WEIGHTS + j for j in range(6))
 # Reward terms (re-exported by cprd_gym.task.batch)
+# Where the plan will ask most of the motors: the controller model's nominal voltage u^o along the reference
+# at these times ahead of a system's time [s] (the ``anticipation`` gate of ``cprd_gym.task.guard``).
+DEMAND_AHEAD_TIMES = (0.0, 0.1, 0.2, 0.3)
+
+
+@njit(cache=True, error_model="numpy")
+def demand_ahead(mem, out):
+    """Per row b of ``out``: the largest |u^o_k| / u_max over the motors and ``DEMAND_AHEAD_TIMES`` of system
+    b (``mem`` row b, layout ``MEM``): the voltage the controller's model needs to follow the reference there
+    (the feedforward's u^o, computed whether or not the system uses it), a function of the plan alone."""
+    scratch = np.zeros(SCRATCH_WIDTH)
+    _, Lq, Ldq, _, _, Uq, _, Jq, M, _, jdq, b_, acc, _, ref, seg = _scratch_geometry(scratch)
+    thr, thdr, unom, mdn = _scratch_motors(scratch)[:4]
+    for b in range(out.shape[0]):
+        row = mem[b]
+        state, plant, ctrl, traj = row[M_S0:M_S1], row[M_P0:M_P1], row[M_Q0:M_Q1], row[M_T0:M_T1]
+        coupled = ctrl[Q_COUPLED] > 0.5
+        irq = (1.0 / ctrl[Q_R], 1.0 / ctrl[Q_R + 1], 1.0 / ctrl[Q_R + 2])
+        t = state[S_STEP] * plant[P_DT]
+        worst = 0.0
+        for ahead in DEMAND_AHEAD_TIMES:
+            _reference_at(traj, t + ahead, seg, ref)
+            _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, True, Ldq)
+            if coupled:
+                _coupled_reference_angles(Lq, Ldq, irq, thr, thdr)
+            else:
+                _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
+            _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b_, acc, unom, mdn)
+            for k in range(3):
+                worst = max(worst, abs(unom[k]))
+        out[b] = worst / plant[P_UMAX]
+
+
 TERM_NAMES = ("tracking", "improvement", "effort", "rate", "saturation", "failure")
 T_TRACKING, T_IMPROVEMENT, T_EFFORT, T_RATE, T_SATURATION, T_FAILURE = range(len(TERM_NAMES))
 

@@ -309,6 +309,8 @@ class TaskBatch:
         if self.guard is not None:
             model = ep.controller.model or ep.plant
             self.guard.reset(i, model, self._measurement(slice(i, i + 1)))
+            if self.guard.residual_gate == "anticipation":
+                K.demand_ahead(self.mem[i : i + 1], self.guard.demand_ahead[i : i + 1])
 
     def _update_context(self) -> None:
         """Low-pass the camera error (its observed, scaled value) and its per-step change."""
@@ -377,6 +379,8 @@ class TaskBatch:
             self._update_context()
         if stepped and self.guard is not None:
             self.guard.update(self._measurement(slice(0, self.num)))
+            if self.guard.residual_gate == "anticipation":
+                K.demand_ahead(self.mem, self.guard.demand_ahead)
         return stepped
 
     def _charge_idle_actions(self, chosen: np.ndarray, idle: np.ndarray) -> None:

@@ -168,8 +168,11 @@ class TaskConfig:
         by default); > 0. Only with ``integral_guard``.
     :param residual_gate: where the ``integral_setpoint`` mode's residual acts under ``integral_guard``:
         ``"engaged_saturation"`` (the default: where the latch has engaged and the motors saturated
-        recently) or ``"saturation"`` (wherever the motors saturated recently, ``guard.saturating``,
-        latch or not). The other action modes, and the mode without the guard, ignore it.
+        recently), ``"saturation"`` (wherever the motors saturated recently, ``guard.saturating``,
+        latch or not) or ``"anticipation"`` (where the controller model's nominal voltage u^o along the
+        reference over the next 0.3 s exceeds 0.7 u_max, ``guard.ANTICIPATION_LIMIT``: before the plan
+        saturates the motors, a function of the plan alone; not exported, ``agents.rig`` does not compute
+        it). The other action modes, and the mode without the guard, ignore it.
     :param integral_smoothing: time constant [s] of a first-order filter between the ``integral`` mode's
         action and the gain it sets (before the guard), >= 0; 0 (the default) applies each action as it
         comes. With a filter the policy chooses where the gain goes, not what it is this period, so an

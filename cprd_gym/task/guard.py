@@ -44,8 +44,12 @@ BIAS_TAU = 0.5  # [s]
 BIAS_OVERRIDE = 0.02  # [m] ... unless the low-passed camera error is larger than this (largest axis)
 ENGAGE_LIMIT = 0.002  # [m] the loop engages once the low-passed camera error has exceeded this (the default)
 # Where the ``integral_setpoint`` mode's residual acts: where the latch has engaged and the motors saturated
-# recently, or wherever they saturated recently (the env argument ``residual_gate``).
-RESIDUAL_GATES = ("engaged_saturation", "saturation")
+# recently, wherever they saturated recently, or where the plan will soon ask more than ANTICIPATION_LIMIT of
+# the motors' voltage limit (the env argument ``residual_gate``).
+RESIDUAL_GATES = ("engaged_saturation", "saturation", "anticipation")
+# [u_max] the ``anticipation`` gate opens where the controller model's nominal voltage u^o along the reference,
+# over the next 0.3 s (``cprd_gym.physics.kernel.demand_ahead``), exceeds this fraction of the voltage limit
+ANTICIPATION_LIMIT = 0.7
 SINGULAR_DISAGREEMENT = 10.0  # [m/s] counted where the model's J_d is singular: held (finite, so the filter recovers)
 
 
@@ -87,6 +91,7 @@ class IntegralGuard:
         self.bias_alpha = agent_period / (BIAS_TAU + agent_period)
         self.bias = np.zeros((num, 3))
         self.engaged = np.zeros(num, dtype=bool)
+        self.demand_ahead = np.zeros(num)  # the ``anticipation`` gate's input, set by the task (TaskBatch)
         self.anchors = np.zeros((num, 4, 3))  # the PD's model of each system
         self.radii = np.ones((num, 3))
 
@@ -140,9 +145,12 @@ class IntegralGuard:
     @property
     def residual_acting(self) -> np.ndarray:
         """Per system, whether the ``integral_setpoint`` mode's residual acts now: the motors saturated recently
-        (the loop is held for it) and, with the ``"engaged_saturation"`` gate, the latch has engaged."""
+        (the loop is held for it) and, with the ``"engaged_saturation"`` gate, the latch has engaged; with the
+        ``"anticipation"`` gate, the plan's demand ahead (``demand_ahead``) exceeds ``ANTICIPATION_LIMIT``."""
         if self.residual_gate == "saturation":
             return self.saturating
+        if self.residual_gate == "anticipation":
+            return self.demand_ahead > ANTICIPATION_LIMIT
         return self.engaged & self.saturating
 
     @property
