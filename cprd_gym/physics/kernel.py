@@ -751,6 +751,27 @@ def _uncoupled_reference_angles(state, Jq, ref, thr, thdr):
         thdr[k] = Jq[k, k] * ref[REF_VEL + k]
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _model_frame(state, ctrl, coupled, do_nominal, irq, ref, model_geometry, thr, thdr, nominal):
+    """What the controller's model makes of the reference ``ref``: its geometry there (``model_geometry`` = (L,
+    L_dot, U, J, jd); ``irq`` its inverse drum radii), the reference angles theta^o, theta_dot^o and, with
+    ``do_nominal``, u^o and the nominal load torque (``nominal`` = (M, b, acc scratch, u^o, M_d^o))."""
+    Lq, Ldq, Uq, Jq, jdq = model_geometry
+    M, b, acc, unom, mdn = nominal
+    if coupled and do_nominal:  # the model's lengths and their rates from one set of square roots
+        _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, True, Ldq)
+    elif coupled:
+        _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Lq, Ldq)
+    else:
+        _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, False, Ldq)
+    if coupled:
+        _coupled_reference_angles(Lq, Ldq, irq, thr, thdr)
+    else:
+        _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
+    if do_nominal:
+        _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b, acc, unom, mdn)
+
+
 ADVANCE_ARGS = """Arguments of :func:`advance`:
 
 :param state: (NS,) system state, updated in place.
@@ -903,20 +924,8 @@ def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate,
         hint, moved = _next_segment(t, traj, hint, seg)
         if moved or not ended:
             ended = _reference(t, seg, ref)
-            if coupled and do_nominal:  # the model's lengths and their rates from one set of square roots
-                _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, True,
-                          Ldq)
-            elif coupled:
-                _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Lq, Ldq)
-            else:
-                _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, False,
-                          Ldq)
-            if coupled:
-                _coupled_reference_angles(Lq, Ldq, irq, thr, thdr)
-            else:
-                _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
-            if do_nominal:
-                _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b, acc, unom, mdn)
+            _model_frame(state, ctrl, coupled, do_nominal, irq, ref, (Lq, Ldq, Uq, Jq, jdq), thr, thdr,
+                         (M, b, acc, unom, mdn))
         elif not coupled:  # theta^o is integrated in the state
             _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
         if elastic:  # measurement: encoders (true angle + homing offset) and motor rates
@@ -1183,12 +1192,9 @@ def demand_ahead(mem, out):
         worst = 0.0
         for ahead in DEMAND_AHEAD_TIMES:
             _reference_at(traj, t + ahead, seg, ref)
-            _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, True, Ldq)
-            if coupled:
-                _coupled_reference_angles(Lq, Ldq, irq, thr, thdr)
-            else:
-                _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
-            _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b_, acc, unom, mdn)
+            _model_frame(
+                state, ctrl, coupled, True, irq, ref, (Lq, Ldq, Uq, Jq, jdq), thr, thdr, (M, b_, acc, unom, mdn)
+            )
             for k in range(3):
                 worst = max(worst, abs(unom[k]))
         out[b] = worst / plant[P_UMAX]
