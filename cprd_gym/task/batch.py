@@ -166,6 +166,9 @@ class TaskBatch:
         self.loop_gain[:] = self.integral_gain if self.fixed_loop else 0.0  # the guard sets it per period
         self.episodes: list[Episode | None] = [None] * num
         self.clipped = np.zeros(num, dtype=np.int64)
+        # task_step's arrays after the actions, in its order (allocated once, so one tuple serves every step)
+        self._kernel_arrays = (self.mem, self.gusts, self.noise, self.slice_noise, self.cfg, self.steps, self.clipped)
+        self._kernel_arrays += (self.full_obs, self.terms, self.reward)
 
     def _init_observation(self, config: TaskConfig) -> None:
         """The observation set's columns of the full observation and the context filters' state."""
@@ -360,20 +363,8 @@ class TaskBatch:
                 actions = self._fixed_loop_actions(actions, acting)
             elif self.guard is not None:
                 actions = self.guard.gate(actions)
-        stepped = task_step(
-            actions,
-            self.mem,
-            self.gusts,
-            self.noise,
-            self.slice_noise,
-            self.cfg,
-            self.steps,
-            self.clipped,
-            self.full_obs,
-            self.terms,
-            self.reward,
-        )
-        if stepped and self.weights.idle_effort > 0 and self.fixed_loop and self.guard is not None:
+        stepped = task_step(actions, *self._kernel_arrays)
+        if stepped and self.fixed_loop and self.guard is not None and self.weights.idle_effort > 0:
             self._charge_idle_actions(chosen, ~acting)
         if stepped and self.with_context:
             self._update_context()
