@@ -9,6 +9,7 @@ import pytest
 import cprd_gym  # noqa: F401 - registers the env ids
 from cprd_gym.physics.dynamics import ideal_voltage_along
 from cprd_gym.physics.kernel import DEMAND_AHEAD_TIMES, OBS_FIELDS, S_STEP
+from cprd_gym.physics.kinematics import jacobian
 from cprd_gym.task.batch import TaskBatch
 from cprd_gym.task.formulation import DEFAULT_FORMULATION, RESIDUAL_FORMULATION
 from cprd_gym.task.guard import ANTICIPATION_LIMIT
@@ -120,20 +121,33 @@ def test_the_saturation_gate_lets_the_residual_act_before_the_latch_engages():
     assert all(np.array_equal(a[0], b[0]) for a, b in zip(zero, full, strict=True))
 
 
-def test_demand_ahead_is_the_models_nominal_voltage_along_the_plan():
-    """``kernel.demand_ahead``: the largest |u^o| / u_max over the motors at DEMAND_AHEAD_TIMES ahead, u^o the
-    controller model's windless inverse dynamics along the reference (the numpy ``ideal_voltage_along``)."""
-    env = gym.make("CPRD-Saturating-v0", **RESIDUAL_FORMULATION, residual_gate="anticipation")
+def _nominal_voltage(episode, t: np.ndarray) -> np.ndarray:
+    """The controller model's windless u^o along the episode's reference at times t, (N, 3) [V], in numpy: the
+    coupled frame's inverse dynamics (``ideal_voltage_along``), or Example 2's uncoupled one, which uses the
+    diagonal of J_d alone (theta_dot^o = J_d(+) p_dot^o, M_d^o = share F / J_kk)."""
+    model = episode.controller.model or episode.plant
+    p, p_dot, p_ddot = episode.trajectory(t)
+    if episode.controller.frame == "coupled":
+        return ideal_voltage_along(p, p_dot, p_ddot, model)
+    diagonal = np.array([np.diag(jacobian(x, model)) for x in p])
+    force = model.carrier_mass * (p_ddot + np.array([0.0, 0.0, model.g]))
+    return (
+        model.G_v * diagonal * p_ddot + model.L_v * diagonal * p_dot + model.S_v * model.load_share * force / diagonal
+    )
+
+
+@pytest.mark.parametrize("env_id", ["CPRD-Saturating-v0", "CPRD-Paper2-v0"])  # coupled and uncoupled frames
+def test_demand_ahead_is_the_models_nominal_voltage_along_the_plan(env_id):
+    """``kernel.demand_ahead``: the largest |u^o| / u_max over the motors at DEMAND_AHEAD_TIMES ahead of the
+    system's clock, u^o the controller model's windless inverse dynamics along the reference."""
+    env = gym.make(env_id, **RESIDUAL_FORMULATION, residual_gate="anticipation")
     env.reset(seed=4)
     task = env.unwrapped.task
     episode = task.episodes[0]
-    model = episode.controller.model or episode.plant
     for _ in range(30):
         env.step(np.zeros(3, np.float32))
         t = task.states[0, S_STEP] * episode.plant.dt  # the system's own clock, as the kernel reads it
-        p, p_dot, p_ddot = episode.trajectory(t + np.array(DEMAND_AHEAD_TIMES))
-        nominal = ideal_voltage_along(p, p_dot, p_ddot, model)
-        expected = np.abs(nominal).max() / episode.plant.u_max
+        expected = np.abs(_nominal_voltage(episode, t + np.array(DEMAND_AHEAD_TIMES))).max() / episode.plant.u_max
         assert task.guard.demand_ahead[0] == pytest.approx(expected, rel=1e-9)
 
 

@@ -55,7 +55,8 @@ class CPRDEnv(gym.Env):
     (gain 0, offset kept) as in ``integral`` mode, and the residual is zero except where its latch has
     engaged and the motors saturated recently (``guard.saturating``), with ``residual_gate="saturation"``
     wherever they saturated recently, with ``residual_gate="anticipation"`` where the plan will ask more than
-    0.7 u_max of them within 0.3 s (the controller model's u^o along the reference).
+    0.7 u_max of them at 0, 0.1, 0.2 or 0.3 s ahead (the controller model's u^o along the reference), whether
+    the loop is held or not.
 
     Motor-angle residuals ramp linearly across each period, so they never step; their rate is not
     fed to the PD's velocity reference, so the PD's velocity term damps fast residual changes instead
@@ -100,7 +101,8 @@ class CPRDEnv(gym.Env):
     entries), for a policy under the integral guard, which holds the loop where motors saturate.
     ``observe="full_gate"`` (``integral_setpoint`` mode under ``integral_guard`` only) is the full set
     plus, last, ``residual_acting`` (35 entries): 1 where the residual acts in the coming period (its
-    gate, ``residual_gate``, reads the guard's 10 s saturation filter, which no field shows), else 0.
+    gate, ``residual_gate``, reads the guard's 10 s saturation filter or the plan's demand ahead, which no
+    field shows), else 0.
     In ``integral`` mode with ``integral_smoothing`` > 0 every set ends in ``smoothed_action`` (3
     entries in [-1, 1]): the state of the filter between the action and its gain.
 

@@ -1169,7 +1169,6 @@ C_INTEGRAL_GAIN, C_INTEGRAL_LOG_RANGE, C_INTEGRAL_SLICES, C_INTEGRAL_DEAD_ZONE, 
 )
 # reward weights inside cfg's "weights" block (RewardWeights' field order)
 C_W_TRACKING, C_W_ERROR_SCALE, C_W_EFFORT, C_W_RATE, C_W_SATURATION, C_W_FAILURE = (C_WEIGHTS + j for j in range(6))
-# Reward terms (re-exported by cprd_gym.task.batch)
 # Where the plan will ask most of the motors: the controller model's nominal voltage u^o along the reference
 # at these times ahead of a system's time [s] (the ``anticipation`` gate of ``cprd_gym.task.guard``).
 DEMAND_AHEAD_TIMES = (0.0, 0.1, 0.2, 0.3)
@@ -1200,6 +1199,7 @@ def demand_ahead(mem, out):
         out[b] = worst / plant[P_UMAX]
 
 
+# Reward terms (re-exported by cprd_gym.task.batch)
 TERM_NAMES = ("tracking", "improvement", "effort", "rate", "saturation", "failure")
 T_TRACKING, T_IMPROVEMENT, T_EFFORT, T_RATE, T_SATURATION, T_FAILURE = range(len(TERM_NAMES))
 

@@ -384,7 +384,8 @@ class TaskBatch:
     def _fixed_loop_actions(self, actions: np.ndarray, acting: np.ndarray) -> np.ndarray:
         """``integral_setpoint`` mode under the guard: the loop's gain this period (``integral_gain``, 0 where
         the guard holds the loop) and the residual actions, zero except where ``acting`` (the guard's
-        ``residual_acting``: where it holds the loop for saturation, the residual acts instead)."""
+        ``residual_acting``: with the saturation gates where it holds the loop for saturation, the residual
+        acting instead; with ``"anticipation"`` where the plan's demand ahead is high, beside the loop)."""
         self.loop_gain[:] = np.where(self.guard.holding, 0.0, self.integral_gain)
         return np.where(acting[:, None], actions, 0.0)
 

@@ -41,7 +41,7 @@ CONTEXT_NAMES = tuple(f[0] for f in CONTEXT_FIELDS)
 SMOOTHED_ACTION_FIELD = ("smoothed_action", 3, "integral-mode action after its first-order filter", "-", 1.0)
 # Appended after the context fields by "full_gate": whether the integral_setpoint mode's residual acts in the
 # coming period (its gate under the guard, ``residual_gate``), which no other field shows (the gate reads the
-# guard's 10 s saturation filter).
+# guard's 10 s saturation filter, or with "anticipation" the plan's voltage demand ahead).
 GATE_FIELD = ("residual_acting", 1, "1 if the residual acts in the coming period (its gate is open), else 0", "-", 1.0)
 # Observation sets: "errors" drops what says where the robot is and when (reference position, PD
 # command, saturation, phase), so that a policy must act on tracking errors and cannot key on the
@@ -170,9 +170,9 @@ class TaskConfig:
         ``"engaged_saturation"`` (the default: where the latch has engaged and the motors saturated
         recently), ``"saturation"`` (wherever the motors saturated recently, ``guard.saturating``,
         latch or not) or ``"anticipation"`` (where the controller model's nominal voltage u^o along the
-        reference over the next 0.3 s exceeds 0.7 u_max, ``guard.ANTICIPATION_LIMIT``: before the plan
-        saturates the motors, a function of the plan alone; not exported, ``agents.rig`` does not compute
-        it). The other action modes, and the mode without the guard, ignore it.
+        reference, at 0, 0.1, 0.2 and 0.3 s ahead, exceeds 0.7 u_max, ``guard.ANTICIPATION_LIMIT``: before
+        the plan saturates the motors, a function of the plan alone, whether the loop is held or not; not
+        exported, ``agents.rig`` does not compute it). The other action modes, and the mode without the guard, ignore it.
     :param integral_smoothing: time constant [s] of a first-order filter between the ``integral`` mode's
         action and the gain it sets (before the guard), >= 0; 0 (the default) applies each action as it
         comes. With a filter the policy chooses where the gain goes, not what it is this period, so an

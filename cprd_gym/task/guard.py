@@ -48,7 +48,7 @@ ENGAGE_LIMIT = 0.002  # [m] the loop engages once the low-passed camera error ha
 # the motors' voltage limit (the env argument ``residual_gate``).
 RESIDUAL_GATES = ("engaged_saturation", "saturation", "anticipation")
 # [u_max] the ``anticipation`` gate opens where the controller model's nominal voltage u^o along the reference,
-# over the next 0.3 s (``cprd_gym.physics.kernel.demand_ahead``), exceeds this fraction of the voltage limit
+# at 0, 0.1, 0.2 and 0.3 s ahead (``cprd_gym.physics.kernel.demand_ahead``), exceeds this fraction of the limit
 ANTICIPATION_LIMIT = 0.7
 SINGULAR_DISAGREEMENT = 10.0  # [m/s] counted where the model's J_d is singular: held (finite, so the filter recovers)
 
@@ -144,9 +144,10 @@ class IntegralGuard:
 
     @property
     def residual_acting(self) -> np.ndarray:
-        """Per system, whether the ``integral_setpoint`` mode's residual acts now: the motors saturated recently
-        (the loop is held for it) and, with the ``"engaged_saturation"`` gate, the latch has engaged; with the
-        ``"anticipation"`` gate, the plan's demand ahead (``demand_ahead``) exceeds ``ANTICIPATION_LIMIT``."""
+        """Per system, whether the ``integral_setpoint`` mode's residual acts now: with the ``"saturation"`` gate
+        where the motors saturated recently (the loop is held for it), with ``"engaged_saturation"`` there once
+        the latch has engaged, with ``"anticipation"`` where the plan's demand ahead (``demand_ahead``) exceeds
+        ``ANTICIPATION_LIMIT``, whether the loop is held or not."""
         if self.residual_gate == "saturation":
             return self.saturating
         if self.residual_gate == "anticipation":
