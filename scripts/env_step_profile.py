@@ -3,8 +3,8 @@
 ``python scripts/env_step_profile.py [--calls 1000] [--rounds 30]`` times, in each round and one after
 another, ``--calls`` calls of: the whole step through Gymnasium's default wrappers, the unwrapped
 ``CPRDEnv.step``, the task's ``step_one`` (the compiled task step and its Python call), and the parts
-``CPRDEnv.step`` adds (the info dict, the reward-term dict, the float32 observation), each with the
-step counter reset after every call (as ``python -m cprd_gym.bench`` does for its steady state), and an
+``CPRDEnv.step`` adds (the info dict, the reward-term dict, the float32 observation), on one seeded episode
+started again (off the clock) whenever it ends, as ``python -m cprd_gym.bench`` times its steady state, and an
 empty call (the loop's own cost, included in every figure). It prints each part's median and least
 time over the rounds and the per-round difference of the step and ``step_one``: this VM's speed drifts
 within minutes, so parts timed seconds apart are only comparable within a round. README: "Speed".
@@ -42,11 +42,14 @@ def main(argv: list[str] | None = None) -> None:
     }
 
     def timed(fn) -> float:
-        t0 = time.perf_counter()
+        elapsed, t0 = 0.0, time.perf_counter()
         for _ in range(args.calls):
             fn()
-            task.steps[:] = 0  # keep stepping the same episode
-        return (time.perf_counter() - t0) / args.calls * 1e6
+            if task.steps[0] >= task.max_steps:  # the episode is over: start it again, off the clock
+                elapsed += time.perf_counter() - t0
+                env.reset(seed=0)
+                t0 = time.perf_counter()
+        return (elapsed + time.perf_counter() - t0) / args.calls * 1e6
 
     times: dict[str, list[float]] = {name: [] for name in parts}
     for _ in range(args.rounds):

@@ -22,15 +22,17 @@ def single_env_steps_per_second(env_id: str = "CPRD-v0", steps: int = 20_000, wi
     for _ in range(50):
         env.step(action)
     env.reset(seed=1)
-    t0 = time.perf_counter()
+    paused, t0 = 0.0, time.perf_counter()
     for _ in range(steps):
         _, _, terminated, truncated, _ = env.step(action)
         if terminated or truncated:
             if with_resets:
                 env.reset()
-            else:
-                env.unwrapped.task.steps[:] = 0  # keep stepping the same episode (steady-state rate)
-    rate = steps / (time.perf_counter() - t0)
+            else:  # steady state: the steps of whole episodes, their resets off the clock
+                t1 = time.perf_counter()
+                env.reset()
+                paused += time.perf_counter() - t1
+    rate = steps / (time.perf_counter() - t0 - paused)
     env.close()
     return rate
 

@@ -752,24 +752,14 @@ def _uncoupled_reference_angles(state, Jq, ref, thr, thdr):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _model_frame(state, ctrl, coupled, do_nominal, irq, ref, model_geometry, thr, thdr, nominal):
-    """What the controller's model makes of the reference ``ref``: its geometry there (``model_geometry`` = (L,
-    L_dot, U, J, jd); ``irq`` its inverse drum radii), the reference angles theta^o, theta_dot^o and, with
-    ``do_nominal``, u^o and the nominal load torque (``nominal`` = (M, b, acc scratch, u^o, M_d^o))."""
-    Lq, Ldq, Uq, Jq, jdq = model_geometry
-    M, b, acc, unom, mdn = nominal
-    if coupled and do_nominal:  # the model's lengths and their rates from one set of square roots
-        _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, True, Ldq)
-    elif coupled:
-        _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Lq, Ldq)
-    else:
-        _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, False, Ldq)
-    if coupled:
-        _coupled_reference_angles(Lq, Ldq, irq, thr, thdr)
-    else:
-        _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
-    if do_nominal:
-        _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b, acc, unom, mdn)
+def _motor_constants(plant, share, jr, drive, inv_sv, inv_rr, rope):
+    """The per-call constants of the plant's motors (layout ``PLANT``; ``share`` its load share)."""
+    for k in range(3):
+        jr[k] = plant[P_GV + k] / plant[P_SV + k] / share  # reflected rotor inertia / share
+        drive[k] = 1.0 / (share * plant[P_SV + k])
+        inv_sv[k] = 1.0 / plant[P_SV + k]
+        inv_rr[k] = 1.0 / plant[P_RR + k]
+        rope[k] = 1.0 / (share * plant[P_R + k])  # 1 / (share R)
 
 
 ADVANCE_ARGS = """Arguments of :func:`advance`:
@@ -899,16 +889,10 @@ def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate,
     do_nominal = ff or n_log > 0  # the nominal voltage u^o is needed for feedforward and the log
     has_sine, n_gust = spec[W_HAS_SINE] > 0.5, int(spec[W_N_GUST])
     w1, w2 = 2.0 * math.pi * spec[W_F1], 2.0 * math.pi * spec[W_F2]
-    box_d, box_s, box_v = plant[P_BOX], plant[P_BOX + 1], plant[P_BOX + 2]
-    margin, z_min = plant[P_MARGIN], plant[P_Z_MIN]
+    box = (plant[P_BOX], plant[P_BOX + 1], plant[P_BOX + 2], plant[P_MARGIN], plant[P_Z_MIN])  # box, margin, z_min
     irq = (1.0 / ctrl[Q_R], 1.0 / ctrl[Q_R + 1], 1.0 / ctrl[Q_R + 2])  # inverse drum radii: model, plant
     ir = (1.0 / plant[P_R], 1.0 / plant[P_R + 1], 1.0 / plant[P_R + 2])
-    for k in range(3):  # motor constants
-        jr[k] = plant[P_GV + k] / plant[P_SV + k] / share  # reflected rotor inertia / share
-        drive[k] = 1.0 / (share * plant[P_SV + k])
-        inv_sv[k] = 1.0 / plant[P_SV + k]
-        inv_rr[k] = 1.0 / plant[P_RR + k]
-        rope[k] = 1.0 / (share * plant[P_R + k])  # 1 / (share R)
+    _motor_constants(plant, share, jr, drive, inv_sv, inv_rr, rope)
     p0, p1, p2 = state[S_P], state[S_P + 1], state[S_P + 2]
     v0, v1, v2 = state[S_PD], state[S_PD + 1], state[S_PD + 2]
     step, hint, status = state[S_STEP], int(state[S_SEGMENT]), int(state[S_STATUS])
@@ -920,12 +904,24 @@ def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate,
         if status != STATUS_OK:
             break
         t = step * dt
-        # reference frame (the controller's model); while a move has ended its values do not change ------
+        # reference frame (controller's model), constant while a move has ended; inline: as a helper it cost 25 %
         hint, moved = _next_segment(t, traj, hint, seg)
         if moved or not ended:
             ended = _reference(t, seg, ref)
-            _model_frame(state, ctrl, coupled, do_nominal, irq, ref, (Lq, Ldq, Uq, Jq, jdq), thr, thdr,
-                         (M, b, acc, unom, mdn))
+            if coupled and do_nominal:  # the model's lengths and their rates from one set of square roots
+                _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, True,
+                          Ldq)
+            elif coupled:
+                _lengths(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, Lq, Ldq)
+            else:
+                _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, False,
+                          Ldq)
+            if coupled:
+                _coupled_reference_angles(Lq, Ldq, irq, thr, thdr)
+            else:
+                _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
+            if do_nominal:
+                _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b, acc, unom, mdn)
         elif not coupled:  # theta^o is integrated in the state
             _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
         if elastic:  # measurement: encoders (true angle + homing offset) and motor rates
@@ -965,7 +961,7 @@ def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate,
         p0, p1, p2, v0, v1, v2 = _integrate(p0, p1, p2, v0, v1, v2, state, plant, elastic, n_inner, h, u, wind,
                                             (Lp, Up, Jp, jdp, ir), (rope_t, rope_fm, thdd_e), acc)
         step, done = step + 1.0, done + 1
-        status = _check_status(p0, p1, p2, v0, v1, v2, Jp, (box_d, box_s, box_v, margin, z_min), plant[P_DET_MIN])
+        status = _check_status(p0, p1, p2, v0, v1, v2, Jp, box, plant[P_DET_MIN])
     # fmt: on
     _store_state(state, p0, p1, p2, v0, v1, v2, step, hint, status, dth_rate, du)
     sums = (sat0, sat1, sat2, sq_sum, max_err, min_t, slack, energy)
@@ -1191,9 +1187,12 @@ def demand_ahead(mem, out):
         worst = 0.0
         for ahead in DEMAND_AHEAD_TIMES:
             _reference_at(traj, t + ahead, seg, ref)
-            _model_frame(
-                state, ctrl, coupled, True, irq, ref, (Lq, Ldq, Uq, Jq, jdq), thr, thdr, (M, b_, acc, unom, mdn)
-            )
+            _geometry(ref[0], ref[1], ref[2], ref[3], ref[4], ref[5], ctrl, Q_ANCHORS, irq, Lq, Uq, Jq, jdq, True, Ldq)
+            if coupled:
+                _coupled_reference_angles(Lq, Ldq, irq, thr, thdr)
+            else:
+                _uncoupled_reference_angles(state, Jq, ref, thr, thdr)
+            _nominal_voltage(ref, ctrl, coupled, Jq, jdq, thdr, M, b_, acc, unom, mdn)
             for k in range(3):
                 worst = max(worst, abs(unom[k]))
         out[b] = worst / plant[P_UMAX]
