@@ -25,6 +25,7 @@ import numpy as np
 
 from .evaluation import Controller
 from .persist import atomic_write
+from .rig import RIG_RESIDUAL_GATES
 
 ACTION_MEANING = {
     "integral": "per axis, gain k [1/s] of an integral loop on the measured Cartesian error: d(dp)/dt = -k e, "
@@ -110,10 +111,10 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
     task = task_from_env_kwargs(1, kwargs)
     if task.with_smoothed_action:
         raise ValueError("export does not support integral_smoothing > 0 yet (agents.rig has no action filter)")
-    if task.guard is not None and task.guard.residual_gate == "anticipation":
+    if task.guard is not None and task.guard.residual_gate not in RIG_RESIDUAL_GATES:
         raise ValueError(
-            "export does not support residual_gate='anticipation' yet (agents.rig does not compute the model's "
-            "nominal voltage along the plan); supported: 'engaged_saturation', 'saturation'"
+            f"export does not support residual_gate={task.guard.residual_gate!r} yet (agents.rig runs "
+            f"{RIG_RESIDUAL_GATES})"
         )
     chosen = OBSERVATION_SETS[task.observe]
     fields = [f for f in OBS_FIELDS if f[0] in chosen] + ([PRIVILEGED_FIELD] if task.privileged else [])

@@ -38,6 +38,9 @@ METADATA_PREFIX = "cprd."
 # modes whose residual is a Cartesian offset dp of the reference.
 LOOP_MODES = ("integral", "integral_setpoint")
 OFFSET_MODES = ("integral", "cartesian", "integral_setpoint")
+# The guard's residual gates (cprd_gym.task.guard.RESIDUAL_GATES) the rig runs: "anticipation" reads the
+# controller model's nominal voltage along the plan, which the rig does not compute.
+RIG_RESIDUAL_GATES = ("engaged_saturation", "saturation")
 
 
 @dataclass(frozen=True)
@@ -286,10 +289,9 @@ class Guard:
             raise ValueError(
                 f"anchors must be 4 x 3 and radii 3 values, got {self.anchors.shape} and {self.radii.shape}"
             )
-        if spec.residual_gate == "anticipation":
+        if spec.residual_gate not in RIG_RESIDUAL_GATES:
             raise ValueError(
-                "Guard does not support residual_gate='anticipation' (it would need the model's nominal voltage "
-                "along the plan); supported: 'engaged_saturation', 'saturation'"
+                f"Guard does not support residual_gate={spec.residual_gate!r}; supported: {RIG_RESIDUAL_GATES}"
             )
         limit = ENGAGE_LIMIT if spec.integral_engage_limit is None else float(spec.integral_engage_limit)
         self.filters = IntegralGuard(1, spec.agent_period, spec.integral_base_gain, limit, spec.residual_gate)

@@ -319,8 +319,10 @@ def test_rig_loop_driven_by_the_onnx_file_reproduces_the_env_episode(run_dir, on
 
 def test_the_rigs_mode_sets_are_the_task_layers():
     from cprd_gym.task.config import ACTION_MODES, LOOP_MODES
+    from cprd_gym.task.guard import RESIDUAL_GATES
 
     assert rig.LOOP_MODES == LOOP_MODES and set(rig.OFFSET_MODES) <= set(ACTION_MODES)
+    assert set(rig.RIG_RESIDUAL_GATES) < set(RESIDUAL_GATES)  # "anticipation" is the task's alone (for now)
 
 
 @pytest.mark.parametrize("mode", ["cartesian", "setpoint", "voltage"])

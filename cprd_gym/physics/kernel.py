@@ -322,6 +322,12 @@ def _reference(t, seg, out):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _inverse_radii(vec, r0):
+    """(1/R_1, 1/R_2, 1/R_3) of the drum radii at vec[r0] (a plant's ``P_R`` or a controller model's ``Q_R``)."""
+    return 1.0 / vec[r0], 1.0 / vec[r0 + 1], 1.0 / vec[r0 + 2]
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _geometry(p0, p1, p2, v0, v1, v2, vec, a0, inv_r, L, U, J, jd, rates, Ld):
     """Lengths, unit vectors, J = diag(1/R) C U and Jdot p_dot at p for velocity v.
 
@@ -890,8 +896,7 @@ def advance_in(scratch, state, plant, ctrl, traj, spec, gust, du, dth, dth_rate,
     has_sine, n_gust = spec[W_HAS_SINE] > 0.5, int(spec[W_N_GUST])
     w1, w2 = 2.0 * math.pi * spec[W_F1], 2.0 * math.pi * spec[W_F2]
     box = (plant[P_BOX], plant[P_BOX + 1], plant[P_BOX + 2], plant[P_MARGIN], plant[P_Z_MIN])  # box, margin, z_min
-    irq = (1.0 / ctrl[Q_R], 1.0 / ctrl[Q_R + 1], 1.0 / ctrl[Q_R + 2])  # inverse drum radii: model, plant
-    ir = (1.0 / plant[P_R], 1.0 / plant[P_R + 1], 1.0 / plant[P_R + 2])
+    irq, ir = _inverse_radii(ctrl, Q_R), _inverse_radii(plant, P_R)  # inverse drum radii: model, plant
     _motor_constants(plant, share, jr, drive, inv_sv, inv_rr, rope)
     p0, p1, p2 = state[S_P], state[S_P + 1], state[S_P + 2]
     v0, v1, v2 = state[S_PD], state[S_PD + 1], state[S_PD + 2]
@@ -1182,7 +1187,7 @@ def demand_ahead(mem, out):
         row = mem[b]
         state, plant, ctrl, traj = row[M_S0:M_S1], row[M_P0:M_P1], row[M_Q0:M_Q1], row[M_T0:M_T1]
         coupled = ctrl[Q_COUPLED] > 0.5
-        irq = (1.0 / ctrl[Q_R], 1.0 / ctrl[Q_R + 1], 1.0 / ctrl[Q_R + 2])
+        irq = _inverse_radii(ctrl, Q_R)
         t = state[S_STEP] * plant[P_DT]
         worst = 0.0
         for ahead in DEMAND_AHEAD_TIMES:
@@ -1220,7 +1225,7 @@ def _offset_to_motor_residual(row, cfg, period, Lq, Uq, Jq, jdq):
     mode the offset is the loop's (``offset``) and the setpoint residual is added to its image."""
     ctrl = row[M_Q0:M_Q1]
     p0, p1, p2 = row[M_A0 + A_P_REF], row[M_A0 + A_P_REF + 1], row[M_A0 + A_P_REF + 2]
-    inv_r = (1.0 / ctrl[Q_R], 1.0 / ctrl[Q_R + 1], 1.0 / ctrl[Q_R + 2])
+    inv_r = _inverse_radii(ctrl, Q_R)
     _geometry(p0, p1, p2, 0.0, 0.0, 0.0, ctrl, Q_ANCHORS, inv_r, Lq, Uq, Jq, jdq, False, Lq)
     combined = cfg[C_MODE] == MODE_INTEGRAL_SETPOINT
     for k in range(3):

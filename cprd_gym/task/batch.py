@@ -312,8 +312,7 @@ class TaskBatch:
         if self.guard is not None:
             model = ep.controller.model or ep.plant
             self.guard.reset(i, model, self._measurement(slice(i, i + 1)))
-            if self.guard.residual_gate == "anticipation":
-                K.demand_ahead(self.mem[i : i + 1], self.guard.demand_ahead[i : i + 1])
+            self._refresh_demand_ahead(slice(i, i + 1))
 
     def _update_context(self) -> None:
         """Low-pass the camera error (its observed, scaled value) and its per-step change."""
@@ -370,9 +369,13 @@ class TaskBatch:
             self._update_context()
         if stepped and self.guard is not None:
             self.guard.update(self._measurement(slice(0, self.num)))
-            if self.guard.residual_gate == "anticipation":
-                K.demand_ahead(self.mem, self.guard.demand_ahead)
+            self._refresh_demand_ahead(slice(0, self.num))
         return stepped
+
+    def _refresh_demand_ahead(self, rows: slice) -> None:
+        """The ``anticipation`` gate's input for the systems ``rows`` (``kernel.demand_ahead``), with that gate."""
+        if self.guard.residual_gate == "anticipation":
+            K.demand_ahead(self.mem[rows], self.guard.demand_ahead[rows])
 
     def _charge_idle_actions(self, chosen: np.ndarray, idle: np.ndarray) -> None:
         """The ``idle_effort`` reward weight: -w mean(a^2) of the chosen actions of the systems whose residual's
