@@ -187,6 +187,23 @@ def test_kernel_matches_numpy_reference():
         assert row[K.LOG["F_m"]] == pytest.approx(dyn.rope_force_m(p, F, P), rel=1e-6, abs=1e-6)
 
 
+def test_reference_holds_at_rest_before_a_late_first_move():
+    start, end = (1.0, 1.0, -1.0), (1.5, 1.0, -1.0)
+    late = Trajectory([Move(start, end, 0.5, 1.0, 0.25)], 2.0)
+    still = Trajectory([Move(start, start, 0.0, 1.0, 0.5)], 2.0)
+    ff = ControllerConfig(feedforward=True)
+    log, held = simulate(P, late, controller=ff), simulate(P, still, controller=ff)
+    p_ref, v_ref, a_ref = late(log["t"])
+    np.testing.assert_allclose(log["p_ref"], p_ref, atol=1e-12)
+    np.testing.assert_allclose(log["p_dot_ref"], v_ref, atol=1e-12)
+    before = log["t"] < 0.5 - 1e-9
+    assert np.all(a_ref[before] == 0.0) and before.sum() == 5000
+    # u^o uses the reference acceleration: before the move it is the still plan's hold voltage
+    np.testing.assert_array_equal(log["u_ref"][before], held["u_ref"][before])
+    np.testing.assert_array_equal(log["M_d_ref"][before], held["M_d_ref"][before])
+    assert not np.allclose(log["u_ref"][~before][:100], held["u_ref"][~before][:100])
+
+
 def test_static_hold_pd_voltage_balances_gravity():
     p = np.array([1.4, 0.9, -1.0])
     traj = Trajectory([Move(tuple(p), tuple(p), 0.0, 1.0, 0.5)], 6.0)

@@ -289,18 +289,20 @@ def _next_segment(t, traj, hint, seg):
 def _reference(t, seg, out):
     """Trapezoidal reference of the move cached in seg (layout ``SEG``) at t: writes p, p_dot, p_ddot
     into out (layout ``REF``); returns True when the move has ended (out then holds its end point at
-    rest, and stays so until the next move starts)."""
+    rest, and stays so until the next move starts). Before the move starts (only the first move of a
+    plan can be ahead of t) out holds its start point at rest, as ``Trajectory.__call__`` does; that is
+    not "ended", since the move's start must still be seen."""
     T, ta, length, vmax, acc = seg[SG_T], seg[SG_TA], seg[SG_LENGTH], seg[SG_VMAX], seg[SG_ACC]
     tau = t - seg[SG_T0]
-    if tau < 0.0:
-        tau = 0.0
     if tau > T:
         tau = T
     s = length
     sd = 0.0
     sdd = 0.0
     ended = False
-    if tau < ta:
+    if tau < 0.0:
+        s = 0.0
+    elif tau < ta:
         s = 0.5 * acc * tau * tau
         sd = acc * tau
         sdd = acc
