@@ -2,8 +2,10 @@
 
 Run ``python -m cprd_gym.experiments.bench``. It compiles ``shared/bench/limit.c`` with
 ``gcc -O2 -march=native`` in the same invocation, runs it, and prints ns per 10 kHz substep for one
-system, per system in a batch of 64, a pure-numpy loop of the same model, the same two kernel figures
-with elastic ropes, and the ratios to C. The kernel figures run in rounds, each round timing the C loop
+system and per system in a batch of 64, both holding still under the paper's wind as the C loop does;
+the same two while the reference moves (the paper's line back and forth, work the C loop does not do:
+no target); a pure-numpy loop of the same model; the two holding figures with elastic ropes; and the
+ratios to C. The kernel figures run in rounds, each round timing the C loop
 and then every kernel figure back to back; a ratio is taken within a round (best and median over the
 rounds), since this VM's speed drifts by up to 2x within minutes.
 """
@@ -25,16 +27,33 @@ from cprd_gym.physics.dynamics import forward_acceleration
 from cprd_gym.physics.kinematics import jacobian, motor_angles
 from cprd_gym.physics.params import CPRDParams
 from cprd_gym.physics.simulator import build_system
-from cprd_gym.physics.trajectory import Move, Trajectory, paper_line
+from cprd_gym.physics.trajectory import PAPER_END, PAPER_PEAK_SPEED, PAPER_START, Move, Trajectory
+
+REFERENCES = ("hold", "moving")
 
 
-def _system(params: CPRDParams):
-    # A long hold-then-line reference and the paper's wind, as in the C loop (which holds still).
+def _plan(reference: str, point: tuple[float, float, float]) -> Trajectory:
+    """``"hold"``: still at ``point`` from the start (a zero-length move over the first 10 substeps), as the
+    C loop holds still; ``"moving"``: the paper's line back and forth (32 moves of 3 s, 96 s), moving at
+    every substep the bench times."""
+    if reference == "hold":
+        return Trajectory([Move(point, point, 0.0, 1e-3, 5e-4)], 1e6)
+    if reference == "moving":
+        ends = (PAPER_START, PAPER_END)
+        legs = [Move.with_peak_speed(ends[i % 2], ends[1 - i % 2], 3.0 * i, 3.0, PAPER_PEAK_SPEED) for i in range(32)]
+        return Trajectory(legs, 1e6)
+    raise ValueError(f"reference must be one of {REFERENCES}, got {reference!r}")
+
+
+def _system(params: CPRDParams, reference: str = "hold"):
+    """A fresh benchmark system: rigid ropes under the paper's wind from the C loop's start point;
+    elastic ropes at a taut pose under a steady 20 N wind (real ropes go slack under the paper's 200 N
+    wind at its start corner)."""
     if params.rope_model == "elastic":
-        # real ropes go slack under the paper's 200 N wind at its start corner: hold at a taut pose
-        hold = Trajectory([Move((2.0, 1.4, -0.8), (2.0, 1.4, -0.8), 0.0, 1.0, 0.5)], 1e6)
-        return build_system(params, hold, Disturbance.steady((20.0, 10.0, 0.0)), duration=1.0)
-    return build_system(params, paper_line(duration=1e6), Disturbance.paper(), duration=1.0)
+        plan, wind = _plan(reference, (2.0, 1.4, -0.8)), Disturbance.steady((20.0, 10.0, 0.0))
+    else:
+        plan, wind = _plan(reference, PAPER_START), Disturbance.paper()
+    return build_system(params, plan, wind, duration=1.0)
 
 
 def _check_ok(state: np.ndarray) -> None:
@@ -43,11 +62,16 @@ def _check_ok(state: np.ndarray) -> None:
 
 
 def kernel_single_ns(
-    params: CPRDParams, substeps_per_call: int = 100, total: int = 2_000_000, kernel: ModuleType = K
+    params: CPRDParams,
+    substeps_per_call: int = 100,
+    total: int = 2_000_000,
+    kernel: ModuleType = K,
+    reference: str = "hold",
 ) -> float:
     """ns per substep of one fresh system over ``total`` substeps (one timing); ``kernel`` is the module
-    whose ``advance`` runs (another revision's, for ``scripts/kernel_ab_probe.py``)."""
-    s = _system(params)
+    whose ``advance`` runs (another revision's, for ``scripts/kernel_ab_probe.py``), ``reference`` one of
+    ``REFERENCES``."""
+    s = _system(params, reference)
     z = np.zeros(3)
     log = np.empty((0, K.NLOG))
     args = (s.state, s.plant, s.ctrl, s.traj, s.spec, s.gust, z, z, z)
@@ -62,11 +86,17 @@ def kernel_single_ns(
 
 
 def kernel_batch_ns(
-    params: CPRDParams, batch: int = 64, substeps_per_call: int = 100, total: int = 2_000_000, kernel: ModuleType = K
+    params: CPRDParams,
+    batch: int = 64,
+    substeps_per_call: int = 100,
+    total: int = 2_000_000,
+    kernel: ModuleType = K,
+    reference: str = "hold",
 ) -> float:
     """ns per substep and system of ``batch`` fresh systems over ``total`` substeps in all (one timing),
-    through ``kernel.advance_batch``."""
-    systems = [_system(params) for _ in range(batch)]
+    through ``kernel.advance_batch``; each system runs ``total / batch`` substeps, so ``reference`` must
+    hold the single system's regime over that shorter stretch too (both of ``REFERENCES`` do)."""
+    systems = [_system(params, reference) for _ in range(batch)]
     arrays = [np.stack([getattr(s, a) for s in systems]) for a in ("state", "plant", "ctrl", "traj", "spec", "gust")]
     zero = np.zeros((batch, 3))
     aux = np.zeros((batch, K.NA))
@@ -117,6 +147,8 @@ def main(argv: list[str] | None = None) -> None:
     measures = {  # each round: a fresh system, n / r substeps (the same stretch of simulated time every round)
         "kernel, 1 system, 100 substeps/call": lambda: kernel_single_ns(params, total=n // r),
         "kernel, batch of 64, per system": lambda: kernel_batch_ns(params, total=n // r),
+        "moving reference, 1 system (no target)": lambda: kernel_single_ns(params, total=n // r, reference="moving"),
+        "moving reference, batch of 64 (no target)": lambda: kernel_batch_ns(params, total=n // r, reference="moving"),
         "elastic ropes, 1 system, 100 substeps/call": lambda: kernel_single_ns(elastic, total=n // r),
         "elastic ropes, batch of 64, per system": lambda: kernel_batch_ns(elastic, total=n // r),
     }
