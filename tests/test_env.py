@@ -14,7 +14,7 @@ from cprd_gym.envs.single import CPRDEnv
 from cprd_gym.experiments.paper import run_example
 from cprd_gym.physics.kernel import AUX
 from cprd_gym.physics.simulator import Safety
-from cprd_gym.task.batch import TERM_NAMES, TaskBatch
+from cprd_gym.task.batch import TERM_NAMES, TaskBatch, termination_reason, termination_reasons
 
 IDS = list(ENV_IDS)
 
@@ -126,6 +126,14 @@ def test_observations_stay_in_the_space_on_random_rollouts(env_id):
             assert env.observation_space.contains(obs) and np.all(np.isfinite(obs))
             if te or tr:
                 break
+
+
+def test_vector_termination_reasons_are_the_single_envs_names():
+    for status in (np.zeros(5, dtype=np.int64), np.array([0, 2, 0, 4, 1, 3, 9])):
+        names = termination_reasons(status)
+        expected = np.array([termination_reason(code) for code in status])
+        assert names.dtype == expected.dtype and names.tolist() == expected.tolist()
+    assert termination_reasons(np.array([0, 9])).tolist() == ["", "status_9"]
 
 
 @pytest.mark.parametrize("mode, bound", [("cartesian", {}), ("setpoint", {"setpoint_bound": 40.0})])

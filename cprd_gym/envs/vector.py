@@ -11,7 +11,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 
 from cprd_gym.physics.kernel import OBS_CLIP
-from cprd_gym.task.batch import TERM_NAMES, task_from_env_kwargs, termination_reason
+from cprd_gym.task.batch import TERM_NAMES, task_from_env_kwargs, termination_reasons
 
 
 class CPRDVectorEnv(VectorEnv):
@@ -70,26 +70,25 @@ class CPRDVectorEnv(VectorEnv):
         if not self._has_reset:
             raise RuntimeError("CPRDVectorEnv.step() called before reset(): call reset() first")
         task = self.task
-        actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 3)
-        done_before = self._needs_reset.copy()
-        if np.any(done_before):
-            actions = actions.copy()
+        actions = np.array(actions, dtype=np.float64).reshape(self.num_envs, 3)  # a copy of our own
+        done_before = self._needs_reset
+        resetting = bool(done_before.any())
+        if resetting:
             actions[done_before] = 0.0
-        reward, terminated, truncated = task.step(actions)
-        reward, terminated, truncated = reward.copy(), terminated.copy(), truncated.copy()
-        terms = task.terms.copy()
-        status = task.status
-        for i in np.flatnonzero(done_before):  # NEXT_STEP autoreset: this step only resets them
-            task.reset_one(i, self._rngs[i])
-            reward[i] = 0.0
-            terminated[i] = truncated[i] = False
-            terms[i] = 0.0
-            status[i] = 0
+        reward, terminated, truncated = task.step(actions)  # terminated, truncated: new arrays each step
+        reward, terms, status = reward.copy(), task.terms.copy(), task.status  # the task reuses its buffers
+        if resetting:
+            for i in np.flatnonzero(done_before):  # NEXT_STEP autoreset: this step only resets them
+                task.reset_one(i, self._rngs[i])
+                reward[i] = 0.0
+                terminated[i] = truncated[i] = False
+                terms[i] = 0.0
+                status[i] = 0
         infos = self._infos()
         infos["reward_terms"] = {name: terms[:, j] for j, name in enumerate(TERM_NAMES)}
-        infos["termination_reason"] = np.array([termination_reason(s) for s in status])
+        infos["termination_reason"] = termination_reasons(status)
         self._needs_reset = terminated | truncated
-        return task.obs.astype(np.float32), reward.astype(np.float64), terminated, truncated, infos
+        return task.obs.astype(np.float32), reward, terminated, truncated, infos
 
     def _infos(self) -> dict[str, Any]:
         return self.task.info_arrays()

@@ -561,6 +561,14 @@ def termination_reason(status: int) -> str:
     return K.STATUS_NAMES.get(int(status), f"status_{status}")
 
 
+def termination_reasons(status: np.ndarray) -> np.ndarray:
+    """:func:`termination_reason` of every code in ``status`` (ints), as a str array (the vector env's info)."""
+    if not status.any():  # every episode runs: the array np.array([""] * n) would be
+        return np.full(status.shape, "")
+    names = K.STATUS_NAMES
+    return np.array([names.get(code, f"status_{code}") for code in status.tolist()])
+
+
 __all__ = [
     "ACTION_MODES",
     "CONTEXT_FIELDS",
@@ -581,4 +589,5 @@ __all__ = [
     "observation_columns",
     "task_from_env_kwargs",
     "termination_reason",
+    "termination_reasons",
 ]
