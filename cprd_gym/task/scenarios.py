@@ -7,6 +7,7 @@ the disturbance of one episode. All randomness comes from that generator.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -98,8 +99,10 @@ class Scenario:
             raise ValueError(f"Scenario.params must be a CPRDParams, got {type(self.params).__name__}")
         ControllerConfig(frame=self.frame)  # validates the frame name
 
-    @property
+    @functools.cached_property
     def nominal(self) -> CPRDParams:
+        """The rig as specified (``params`` with the scenario's ``u_max``); built once per scenario, since
+        every reset reads it several times and ``CPRDParams`` validates itself on construction."""
         return self.params.replace(u_max=self.u_max)
 
 
