@@ -70,10 +70,11 @@ class CPRDVectorEnv(VectorEnv):
         if not self._has_reset:
             raise RuntimeError("CPRDVectorEnv.step() called before reset(): call reset() first")
         task = self.task
-        actions = np.array(actions, dtype=np.float64).reshape(self.num_envs, 3)  # a copy of our own
+        actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 3)
         done_before = self._needs_reset
         resetting = bool(done_before.any())
-        if resetting:
+        if resetting:  # never the caller's array
+            actions = actions.copy()
             actions[done_before] = 0.0
         reward, terminated, truncated = task.step(actions)  # terminated, truncated: new arrays each step
         reward, terms, status = reward.copy(), task.terms.copy(), task.status  # the task reuses its buffers

@@ -30,30 +30,42 @@ from cprd_gym.physics.simulator import build_system
 from cprd_gym.physics.trajectory import PAPER_END, PAPER_PEAK_SPEED, PAPER_START, Move, Trajectory
 
 REFERENCES = ("hold", "moving")
+MOVING_LEGS, LEG_TIME = 32, 3.0  # the moving plan: the paper's line back and forth, 96 s of motion
+MOVING_SUBSTEPS = int(MOVING_LEGS * LEG_TIME / CPRDParams().dt)  # a system's most timed substeps on it
 
 
 def _plan(reference: str, point: tuple[float, float, float]) -> Trajectory:
     """``"hold"``: still at ``point`` from the start (a zero-length move over the first 10 substeps), as the
-    C loop holds still; ``"moving"``: the paper's line back and forth (32 moves of 3 s, 96 s), moving at
-    every substep the bench times."""
+    C loop holds still; ``"moving"``: the paper's line back and forth from its start (``point`` is then the
+    paper's start), moving at every one of a system's first ``MOVING_SUBSTEPS`` substeps."""
     if reference == "hold":
         return Trajectory([Move(point, point, 0.0, 1e-3, 5e-4)], 1e6)
-    if reference == "moving":
+    if reference == "moving" and point == PAPER_START:
         ends = (PAPER_START, PAPER_END)
-        legs = [Move.with_peak_speed(ends[i % 2], ends[1 - i % 2], 3.0 * i, 3.0, PAPER_PEAK_SPEED) for i in range(32)]
+        legs = [
+            Move.with_peak_speed(ends[i % 2], ends[1 - i % 2], LEG_TIME * i, LEG_TIME, PAPER_PEAK_SPEED)
+            for i in range(MOVING_LEGS)
+        ]
         return Trajectory(legs, 1e6)
+    if reference == "moving":
+        raise ValueError(f"the moving plan starts at the paper's start {PAPER_START}, got {point}")
     raise ValueError(f"reference must be one of {REFERENCES}, got {reference!r}")
 
 
 def _system(params: CPRDParams, reference: str = "hold"):
     """A fresh benchmark system: rigid ropes under the paper's wind from the C loop's start point;
-    elastic ropes at a taut pose under a steady 20 N wind (real ropes go slack under the paper's 200 N
-    wind at its start corner)."""
+    elastic ropes (holding only) at a taut pose under a steady 20 N wind (real ropes go slack under the
+    paper's 200 N wind at its start corner)."""
     if params.rope_model == "elastic":
         plan, wind = _plan(reference, (2.0, 1.4, -0.8)), Disturbance.steady((20.0, 10.0, 0.0))
     else:
         plan, wind = _plan(reference, PAPER_START), Disturbance.paper()
     return build_system(params, plan, wind, duration=1.0)
+
+
+def _check_regime(reference: str, substeps: int) -> None:
+    if reference == "moving" and substeps > MOVING_SUBSTEPS:
+        raise ValueError(f"a system may run at most {MOVING_SUBSTEPS} substeps on the moving plan, got {substeps}")
 
 
 def _check_ok(state: np.ndarray) -> None:
@@ -71,6 +83,7 @@ def kernel_single_ns(
     """ns per substep of one fresh system over ``total`` substeps (one timing); ``kernel`` is the module
     whose ``advance`` runs (another revision's, for ``scripts/kernel_ab_probe.py``), ``reference`` one of
     ``REFERENCES``."""
+    _check_regime(reference, total)
     s = _system(params, reference)
     z = np.zeros(3)
     log = np.empty((0, K.NLOG))
@@ -94,8 +107,9 @@ def kernel_batch_ns(
     reference: str = "hold",
 ) -> float:
     """ns per substep and system of ``batch`` fresh systems over ``total`` substeps in all (one timing),
-    through ``kernel.advance_batch``; each system runs ``total / batch`` substeps, so ``reference`` must
-    hold the single system's regime over that shorter stretch too (both of ``REFERENCES`` do)."""
+    through ``kernel.advance_batch``; each system runs ``total / batch`` substeps (holding: the single
+    system's regime, the hold; moving: a shorter stretch of the same motion than the single system's)."""
+    _check_regime(reference, total // batch)
     systems = [_system(params, reference) for _ in range(batch)]
     arrays = [np.stack([getattr(s, a) for s in systems]) for a in ("state", "plant", "ctrl", "traj", "spec", "gust")]
     zero = np.zeros((batch, 3))
@@ -139,6 +153,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--repeats", type=int, default=5, help="rounds per figure; the best one counts")
     parser.add_argument("--no-env", action="store_true", help="skip the Gymnasium env measurements")
     args = parser.parse_args(argv)
+    per_round = args.substeps // args.repeats if args.repeats >= 1 else 0
+    if not 1 <= per_round <= MOVING_SUBSTEPS:
+        parser.error(
+            f"--substeps / --repeats (substeps per round) must be in 1..{MOVING_SUBSTEPS} (the moving plan's"
+            f" length) with --repeats >= 1, got {args.substeps} / {args.repeats}"
+        )
     print(f"{time.strftime('%Y-%m-%d %H:%M:%S %Z')}, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     params = CPRDParams(u_max=48.0)  # the C loop's limit, so that neither saturates differently
     loop = CLoop.build()
