@@ -302,15 +302,15 @@ def test_controller_config_rejects_unknown_frame():
 def test_bench_plans_hold_or_move_over_every_timed_substep():
     from cprd_gym.experiments import bench
 
-    hold = bench._plan("hold", (1.0, 1.0, -1.0))
+    hold = bench.benchmark_plan("hold", (1.0, 1.0, -1.0))
     p, v, _ = hold(np.linspace(1e-3, 1e3, 50))
     assert np.all(p == p[0]) and np.all(v == 0.0)
-    moving = bench._plan("moving", bench.PAPER_START)
+    moving = bench.benchmark_plan("moving", bench.PAPER_START)
     t = np.arange(0, bench.MOVING_SUBSTEPS, 7) * P.dt
     _, v, _ = moving(t[t % bench.LEG_TIME > 1e-6])  # at rest only at the turns between legs
     assert np.all(np.linalg.norm(v, axis=1) > 0.0)
     with pytest.raises(ValueError, match="moving plan starts"):
-        bench._plan("moving", (1.0, 1.0, -1.0))
+        bench.benchmark_plan("moving", (1.0, 1.0, -1.0))
     with pytest.raises(ValueError, match="at most"):
         bench.kernel_single_ns(P, total=bench.MOVING_SUBSTEPS + 1, reference="moving")
 

@@ -34,7 +34,7 @@ MOVING_LEGS, LEG_TIME = 32, 3.0  # the moving plan: the paper's line back and fo
 MOVING_SUBSTEPS = int(MOVING_LEGS * LEG_TIME / CPRDParams().dt)  # a system's most timed substeps on it
 
 
-def _plan(reference: str, point: tuple[float, float, float]) -> Trajectory:
+def benchmark_plan(reference: str, point: tuple[float, float, float]) -> Trajectory:
     """``"hold"``: still at ``point`` from the start (a zero-length move over the first 10 substeps), as the
     C loop holds still; ``"moving"``: the paper's line back and forth from its start (``point`` is then the
     paper's start), moving at every one of a system's first ``MOVING_SUBSTEPS`` substeps."""
@@ -57,9 +57,9 @@ def _system(params: CPRDParams, reference: str = "hold"):
     elastic ropes (holding only) at a taut pose under a steady 20 N wind (real ropes go slack under the
     paper's 200 N wind at its start corner)."""
     if params.rope_model == "elastic":
-        plan, wind = _plan(reference, (2.0, 1.4, -0.8)), Disturbance.steady((20.0, 10.0, 0.0))
+        plan, wind = benchmark_plan(reference, (2.0, 1.4, -0.8)), Disturbance.steady((20.0, 10.0, 0.0))
     else:
-        plan, wind = _plan(reference, PAPER_START), Disturbance.paper()
+        plan, wind = benchmark_plan(reference, PAPER_START), Disturbance.paper()
     return build_system(params, plan, wind, duration=1.0)
 
 

@@ -563,7 +563,7 @@ def termination_reason(status: int) -> str:
 
 def termination_reasons(status: np.ndarray) -> np.ndarray:
     """:func:`termination_reason` of every code in ``status`` (ints), as a str array (the vector env's info)."""
-    if not status.any():  # every episode runs: the array np.array([""] * n) would be
+    if not status.any():  # every episode runs: the same "<U1" array as np.array([""] * n)
         return np.full(status.shape, "")
     names = K.STATUS_NAMES
     return np.array([names.get(code, f"status_{code}") for code in status.tolist()])
