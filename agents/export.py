@@ -111,6 +111,8 @@ def rig_metadata(ctrl: Controller, env_id: str) -> dict[str, Any]:
     task = task_from_env_kwargs(1, kwargs)
     if task.with_smoothed_action:
         raise ValueError("export does not support integral_smoothing > 0 yet (agents.rig has no action filter)")
+    if task.with_critic_state:
+        raise ValueError("export does not support critic_state=True (a rig cannot observe the true tracking error)")
     if task.guard is not None and task.guard.residual_gate not in RIG_RESIDUAL_GATES:
         raise ValueError(
             f"export does not support residual_gate={task.guard.residual_gate!r} yet (agents.rig runs "

@@ -33,6 +33,7 @@ TASK_KEYS = (
     "action_mode",
     "observe",
     "privileged",
+    "critic_state",
     "agent_period",
     "setpoint_bound",
     "voltage_bound",

@@ -156,6 +156,7 @@ _add("zero_init_policy", BOOL)
 _add("initial_log_std", real(-20.0, 2.0), ("sac", "tqc"))
 # arguments every algorithm takes
 _add("policy", choice("MlpPolicy"))
+_add("policy", choice("MlpPolicy", "AsymmetricMlpPolicy"), ("sac",))  # agents.policies.POLICIES
 _add("learning_rate", real(0.0, 1.0, lo_open=True))
 _add("gamma", real(0.0, 1.0))
 _add("policy_kwargs", POLICY_KWARGS_CHECK)
@@ -221,6 +222,12 @@ def validate_config(algo: str, config: dict[str, Any]) -> list[str]:
             if check.allowed.startswith("not"):
                 raise ValueError(f"config key {key!r}: {check.allowed}")
             raise ValueError(f"config key {key}={value!r} for {algo}: allowed {check.allowed}")
+    critic_state = bool(config.get("env_kwargs", {}).get("critic_state", False))
+    if (config.get("policy") == "AsymmetricMlpPolicy") != critic_state:
+        raise ValueError(
+            "config keys policy and env_kwargs.critic_state go together: policy=AsymmetricMlpPolicy needs "
+            f"critic_state=True and the reverse, got {config.get('policy', 'MlpPolicy')!r} and {critic_state!r}"
+        )
     warnings = []
     if algo == "ppo" and config.get("n_steps", 2048) * config.get("n_envs", 1) < 2:
         raise ValueError("config keys n_steps * n_envs must be > 1 for ppo (a rollout of one step has no advantage)")

@@ -104,7 +104,10 @@ class CPRDEnv(gym.Env):
     gate, ``residual_gate``, reads the guard's 10 s saturation filter or the plan's demand ahead, which no
     field shows), else 0.
     In ``integral`` mode with ``integral_smoothing`` > 0 every set ends in ``smoothed_action`` (3
-    entries in [-1, 1]): the state of the filter between the action and its gain.
+    entries in [-1, 1]): the state of the filter between the action and its gain. With ``critic_state=True``
+    every set ends, after all of that, in the carrier's true position and velocity errors (6 entries, scales
+    0.01 m and 0.2 m/s, noise-free: ``CRITIC_FIELDS``), for an asymmetric critic whose actor drops them
+    (``agents.policies``); a rig cannot provide them.
 
     ## Rewards
     The reward is the sum of named terms, each returned in ``info["reward_terms"]``:
@@ -148,7 +151,8 @@ class CPRDEnv(gym.Env):
     cartesian_rate=0.3, integral_gain=10.0, integral_map="linear", integral_period=None,
     integral_dead_zone=0.0, integral_base_gain=0.0, integral_guard=False, integral_engage_limit=0.002,
     residual_gate="engaged_saturation", integral_smoothing=0.0, integral_axes="independent", reward="tracking",
-    reward_weights=None, privileged=False, feedforward=None, randomize=None, observe="full", render_mode=None)``; see
+    reward_weights=None, privileged=False, critic_state=False, feedforward=None, randomize=None, observe="full",
+    render_mode=None)``; see
     :class:`cprd_gym.task.config.TaskConfig` for their meaning (``feedforward=True`` turns the inner loop
     into PD + u^o).
 
@@ -167,10 +171,11 @@ class CPRDEnv(gym.Env):
       (``info["integral_guard_holding"]``), ``integral_engage_limit``, ``integral_smoothing`` (with a filter
       the observation ends in ``smoothed_action``) and ``integral_axes``, the ``integral_setpoint`` mode
       (2026-12-18) and its ``residual_gate``, the ``errors_sat`` / ``errors_context`` /
-      ``errors_context_nosat`` / ``full_gate`` observation sets, the training mixture ``CPRD-Mix-v0``, the ``-Gain``
-      task ids (``cprd_gym.task.formulation``); the failure penalty is charged once. 2026-12-17: the
-      modules moved into layers (this class from ``cprd_gym.env`` to ``cprd_gym.envs.single``; README,
-      "Development"); the ids, their arguments and their episodes are unchanged.
+      ``errors_context_nosat`` / ``full_gate`` observation sets, ``critic_state``, the training mixture
+      ``CPRD-Mix-v0``, the ``-Gain`` task ids (``cprd_gym.task.formulation``); the failure penalty is
+      charged once. 2026-12-17: the modules moved into layers (this class from ``cprd_gym.env`` to
+      ``cprd_gym.envs.single``; README, "Development"); the ids, their arguments and their episodes are
+      unchanged.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 25}
@@ -198,6 +203,7 @@ class CPRDEnv(gym.Env):
         reward: str = "tracking",
         reward_weights: dict[str, float] | None = None,
         privileged: bool = False,
+        critic_state: bool = False,
         feedforward: bool | None = None,
         randomize: bool | dict | None = None,
         observe: str = "full",

@@ -43,6 +43,8 @@ from cprd_gym.task.config import (
     CONTEXT_FIELDS,
     CONTEXT_NAMES,
     CONTEXT_TAU,
+    CRITIC_DIM,
+    CRITIC_FIELDS,
     GATE_FIELD,
     INTEGRAL_MAPS,
     LOOP_MODES,
@@ -67,6 +69,7 @@ MODE_CODES = {
     "voltage": K.MODE_VOLTAGE,
 }
 _STATE_P, _AUX_P_REF, _AUX_THETA = K.STATE["p"], K.AUX["p_ref"], K.AUX["theta"]
+_STATE_PD, _AUX_PD_REF = K.STATE["pd"], K.AUX["pd_ref"]
 _AUX_THETA_REF, _AUX_U, _AUX_SAT = K.AUX["theta_ref"], K.AUX["u"], K.AUX["sat_frac"]
 # The observation's fields (OBS_FIELDS, PRIVILEGED_FIELD, OBS_DIM) and the reward terms (TERM_NAMES) are
 # declared in kernel.py, beside the compiled code that fills them; the observation sets and the context
@@ -183,8 +186,10 @@ class TaskBatch:
         context_dim = sum(f[1] for f in CONTEXT_FIELDS) if self.with_context else 0
         smoothed_dim = SMOOTHED_ACTION_FIELD[1] if self.with_smoothed_action else 0
         gate_dim = GATE_FIELD[1] if self.with_gate else 0
-        self.obs_dim = len(self.obs_columns) + context_dim + gate_dim + smoothed_dim
-        self._appended = self.with_context or self.with_gate or self.with_smoothed_action
+        self.with_critic_state = bool(config.critic_state)
+        critic_dim = CRITIC_DIM if self.with_critic_state else 0
+        self.obs_dim = len(self.obs_columns) + context_dim + gate_dim + smoothed_dim + critic_dim
+        self._appended = self.with_context or self.with_gate or self.with_smoothed_action or self.with_critic_state
         self.smoothed_action = np.zeros((num, 3))
         self.context_alpha = config.agent_period / (CONTEXT_TAU + config.agent_period)
         self.error_trend = np.zeros((num, 3))
@@ -443,7 +448,8 @@ class TaskBatch:
         """Current observations (num, obs_dim), float64: the selected columns of ``full_obs``, for
         observation sets with context fields the error trend and roughness (clipped like the rest), with
         ``"full_gate"`` the residual's gate for the coming period (``residual_acting``), and with
-        ``integral_smoothing`` the action filter's state (``smoothed_action``), last."""
+        ``integral_smoothing`` the action filter's state (``smoothed_action``), and with ``critic_state`` the
+        true tracking errors (``CRITIC_FIELDS``), last."""
         obs = self.full_obs if self._all_columns else self.full_obs[:, self.obs_columns]
         if self.with_context:
             context = np.concatenate([self.error_trend, np.sqrt(self.error_roughness_sq)], axis=1)
@@ -452,7 +458,18 @@ class TaskBatch:
             obs = np.concatenate([obs, self.guard.residual_acting[:, None].astype(np.float64)], axis=1)
         if self.with_smoothed_action:
             obs = np.concatenate([obs, self.smoothed_action], axis=1)
+        if self.with_critic_state:
+            obs = np.concatenate([obs, self._true_errors()], axis=1)
         return obs
+
+    def _true_errors(self) -> np.ndarray:
+        """``CRITIC_FIELDS``: the carrier's position and velocity minus the reference's, without sensor
+        noise, scaled and clipped like the observation's measured errors."""
+        n = self.num
+        position = self.states[:n, _STATE_P] - self.aux[:n, _AUX_P_REF]
+        velocity = self.states[:n, _STATE_PD] - self.aux[:n, _AUX_PD_REF]
+        scaled = np.concatenate([position / CRITIC_FIELDS[0][4], velocity / CRITIC_FIELDS[1][4]], axis=1)
+        return np.clip(scaled, -OBS_CLIP, OBS_CLIP)
 
     @property
     def status(self) -> np.ndarray:
@@ -572,6 +589,7 @@ def termination_reasons(status: np.ndarray) -> np.ndarray:
 __all__ = [
     "ACTION_MODES",
     "CONTEXT_FIELDS",
+    "CRITIC_FIELDS",
     "CONTEXT_NAMES",
     "CONTEXT_TAU",
     "INTEGRAL_MAPS",

@@ -18,7 +18,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from cprd_gym.physics.kernel import E_POS, OBS_FIELDS
+from cprd_gym.physics.kernel import E_POS, E_VEL, OBS_FIELDS
 from cprd_gym.task.guard import ENGAGE_LIMIT, RESIDUAL_GATES
 from cprd_gym.task.scenarios import SCENARIOS, Randomization, Scenario
 
@@ -43,6 +43,14 @@ SMOOTHED_ACTION_FIELD = ("smoothed_action", 3, "integral-mode action after its f
 # coming period (its gate under the guard, ``residual_gate``), which no other field shows (the gate reads the
 # guard's 10 s saturation filter, or with "anticipation" the plan's voltage demand ahead).
 GATE_FIELD = ("residual_acting", 1, "1 if the residual acts in the coming period (its gate is open), else 0", "-", 1.0)
+# Appended very last with ``critic_state=True``: the carrier's true tracking error, which the camera and the
+# velocity estimate see only through their noise. For an asymmetric critic (``agents.policies``): the actor
+# of such a policy never reads them, and a rig cannot provide them (export refuses such a task).
+CRITIC_FIELDS = (
+    ("true_pos_error", 3, "carrier position error without the camera's noise (critic only)", "m", E_POS),
+    ("true_vel_error", 3, "carrier velocity error without the estimate's noise (critic only)", "m/s", E_VEL),
+)
+CRITIC_DIM = sum(f[1] for f in CRITIC_FIELDS)
 # Observation sets: "errors" drops what says where the robot is and when (reference position, PD
 # command, saturation, phase), so that a policy must act on tracking errors and cannot key on the
 # task's layout. (A policy trained where motors never saturate leaves its saturation weights
@@ -188,6 +196,9 @@ class TaskConfig:
     :param reward: ``"tracking"`` or ``"pd_relative"`` (improvement over a PD-only shadow rollout).
     :param reward_weights: None (the defaults) or a mapping of :class:`RewardWeights` fields.
     :param privileged: observe the wind force.
+    :param critic_state: append, last, the carrier's true position and velocity errors (``CRITIC_FIELDS``,
+        noise-free) for an asymmetric critic (``agents.policies.AsymmetricSACPolicy``, whose actor drops
+        them); a simulation-only task (``agents.export`` refuses it).
     :param feedforward: override the scenario's PD feedforward (PD + u^o baseline); None keeps it.
     :param randomize: domain randomisation at every reset (:class:`~cprd_gym.task.scenarios.Randomization`):
         None or False (off), True (the documented defaults) or a mapping of its fields.
@@ -219,6 +230,7 @@ class TaskConfig:
     reward: str = "tracking"
     reward_weights: dict[str, float] | None = None
     privileged: bool = False
+    critic_state: bool = False
     feedforward: bool | None = None
     randomize: bool | dict[str, Any] | Randomization | None = None
     observe: str = "full"
@@ -306,6 +318,7 @@ class TaskConfig:
         flags = (
             ("feedforward", self.feedforward),
             ("privileged", self.privileged),
+            ("critic_state", self.critic_state),
             ("integral_guard", self.integral_guard),
         )
         for name, value in flags:
