@@ -170,9 +170,28 @@ def test_the_anticipation_gate_opens_before_the_motors_saturate_and_nowhere_else
     assert all(np.array_equal(a[0], b[0]) for a, b in zip(zero, full, strict=True))
 
 
+def test_the_unsaturated_anticipation_gate_shuts_after_a_saturated_period():
+    """``residual_gate="anticipation_unsaturated"``: the anticipation gate, shut on every step that follows a
+    period in which a motor saturated, and the residual acts exactly where it is open."""
+    kwargs = {**RESIDUAL_FORMULATION, "observe": "full_gate", "residual_gate": "anticipation_unsaturated"}
+    env = gym.make("CPRD-Saturating-v0", **kwargs)
+    obs, _ = env.reset(seed=4)
+    task, gates, after_saturation = env.unwrapped.task, [], []
+    saturated_before = False
+    for _ in range(160):
+        anticipating = task.guard.demand_ahead[0] > ANTICIPATION_LIMIT
+        assert obs[-1] == float(anticipating and not saturated_before)
+        gates.append(obs[-1])
+        after_saturation.append(saturated_before)
+        obs, *_, info = env.step(np.zeros(3, np.float32))
+        saturated_before = bool(np.any(info["saturated"]))
+    assert 1.0 in gates and True in after_saturation  # both cases met on this episode
+    assert not any(g and s for g, s in zip(gates, after_saturation, strict=True))
+
+
 def test_an_unknown_residual_gate_is_refused_by_name():
     with pytest.raises(
-        ValueError, match=r"residual_gate must be one of \('engaged_saturation', 'saturation', 'anticipation'\)"
+        ValueError, match=r"residual_gate must be one of \('engaged_saturation', 'saturation', 'anticipation', 'anti"
     ):
         gym.make("CPRD-v0", **RESIDUAL_FORMULATION, residual_gate="latch")
 

@@ -474,16 +474,17 @@ def test_export_refuses_an_action_filter_the_rig_cannot_run():
         export.rig_metadata(Controller("x", PDPolicy(), {**kwargs, "integral_smoothing": 0.5}), "CPRD-v0")
 
 
-def test_export_and_the_rig_refuse_the_anticipation_gate():
-    """The ``anticipation`` gate reads the model's nominal voltage along the plan, which ``agents.rig`` does not
-    compute: export refuses it before writing anything, and the rig's Guard refuses a spec that asks for it."""
+@pytest.mark.parametrize("gate", ["anticipation", "anticipation_unsaturated"])
+def test_export_and_the_rig_refuse_the_anticipation_gates(gate):
+    """The ``anticipation`` gates read the model's nominal voltage along the plan, which ``agents.rig`` does not
+    compute: export refuses them before writing anything, and the rig's Guard refuses a spec that asks for one."""
     from cprd_gym.task.formulation import RESIDUAL_FORMULATION
 
-    kwargs = {**RESIDUAL_FORMULATION, "residual_gate": "anticipation"}
-    with pytest.raises(ValueError, match="export does not support residual_gate='anticipation'"):
+    kwargs = {**RESIDUAL_FORMULATION, "residual_gate": gate}
+    with pytest.raises(ValueError, match=f"export does not support residual_gate='{gate}'"):
         export.rig_metadata(Controller("x", PDPolicy(), kwargs), "CPRD-Saturating-v0")
     meta = export.rig_metadata(Controller("x", PDPolicy(), {**kwargs, "residual_gate": "saturation"}), "CPRD-v0")
-    meta["action"]["guard"]["residual_gate"] = "anticipation"
+    meta["action"]["guard"]["residual_gate"] = gate
     spec = rig.RigSpec.from_metadata({f"cprd.{k}": json.dumps(v) for k, v in meta.items()})
-    with pytest.raises(ValueError, match="Guard does not support residual_gate='anticipation'"):
+    with pytest.raises(ValueError, match=f"Guard does not support residual_gate='{gate}'"):
         rig.Guard(spec)

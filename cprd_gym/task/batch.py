@@ -55,7 +55,7 @@ from cprd_gym.task.config import (
     RewardWeights,
     TaskConfig,
 )
-from cprd_gym.task.guard import IntegralGuard, Measurement
+from cprd_gym.task.guard import ANTICIPATION_GATES, IntegralGuard, Measurement
 from cprd_gym.task.scenarios import Episode, Scenario, draw_episode, randomised_values
 
 # log map of the integral mode: k = integral_gain * exp(INTEGRAL_LOG_RANGE (a - 1)), so a = -1, 0, 1 give
@@ -379,7 +379,7 @@ class TaskBatch:
 
     def _refresh_demand_ahead(self, rows: slice) -> None:
         """The ``anticipation`` gate's input for the systems ``rows`` (``kernel.demand_ahead``), with that gate."""
-        if self.guard.residual_gate == "anticipation":
+        if self.guard.residual_gate in ANTICIPATION_GATES:
             K.demand_ahead(self.mem[rows], self.guard.demand_ahead[rows])
 
     def _charge_idle_actions(self, chosen: np.ndarray, idle: np.ndarray) -> None:

@@ -177,11 +177,12 @@ class TaskConfig:
     :param residual_gate: where the ``integral_setpoint`` mode's residual acts under ``integral_guard``:
         ``"engaged_saturation"`` (the default: where the latch has engaged and the motors saturated
         recently), ``"saturation"`` (wherever the motors saturated recently, ``guard.saturating``,
-        latch or not) or ``"anticipation"`` (where the controller model's nominal voltage u^o along the
+        latch or not), ``"anticipation"`` (where the controller model's nominal voltage u^o along the
         reference, at 0, 0.1, 0.2 and 0.3 s ahead, exceeds 0.7 u_max, ``guard.ANTICIPATION_LIMIT``: before
         the plan saturates the motors, a function of the plan alone, whether the loop is held or not; not
-        exported, ``agents.rig`` does not compute it). The other action modes, and the mode without the
-        guard, ignore it.
+        exported, ``agents.rig`` does not compute it) or ``"anticipation_unsaturated"`` (there only while no
+        motor saturated in the last period: before a saturation, not during it; not exported either). The other
+        action modes, and the mode without the guard, ignore it.
     :param integral_smoothing: time constant [s] of a first-order filter between the ``integral`` mode's
         action and the gain it sets (before the guard), >= 0; 0 (the default) applies each action as it
         comes. With a filter the policy chooses where the gain goes, not what it is this period, so an

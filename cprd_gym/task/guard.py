@@ -44,9 +44,11 @@ BIAS_TAU = 0.5  # [s]
 BIAS_OVERRIDE = 0.02  # [m] ... unless the low-passed camera error is larger than this (largest axis)
 ENGAGE_LIMIT = 0.002  # [m] the loop engages once the low-passed camera error has exceeded this (the default)
 # Where the ``integral_setpoint`` mode's residual acts: where the latch has engaged and the motors saturated
-# recently, wherever they saturated recently, or where the plan will soon ask more than ANTICIPATION_LIMIT of
-# the motors' voltage limit (the env argument ``residual_gate``).
-RESIDUAL_GATES = ("engaged_saturation", "saturation", "anticipation")
+# recently, wherever they saturated recently, where the plan will soon ask more than ANTICIPATION_LIMIT of
+# the motors' voltage limit, or there only while no motor saturated in the last period (the env argument
+# ``residual_gate``).
+RESIDUAL_GATES = ("engaged_saturation", "saturation", "anticipation", "anticipation_unsaturated")
+ANTICIPATION_GATES = ("anticipation", "anticipation_unsaturated")  # the gates that read ``demand_ahead``
 # [u_max] the ``anticipation`` gate opens where the controller model's nominal voltage u^o along the reference,
 # at 0, 0.1, 0.2 and 0.3 s ahead (``cprd_gym.physics.kernel.demand_ahead``), exceeds this fraction of the limit
 ANTICIPATION_LIMIT = 0.7
@@ -88,6 +90,7 @@ class IntegralGuard:
         self.saturation_alpha = agent_period / (SATURATION_TAU + agent_period)
         self.sway_sq = np.full((num, 3), SWAY_START**2)
         self.saturation = np.zeros(num)
+        self.last_saturation = np.zeros(num)  # the largest saturated fraction of the last period, unfiltered
         self.bias_alpha = agent_period / (BIAS_TAU + agent_period)
         self.bias = np.zeros((num, 3))
         self.engaged = np.zeros(num, dtype=bool)
@@ -105,6 +108,7 @@ class IntegralGuard:
         self.radii[i] = radii
         self.sway_sq[i] = SWAY_START**2
         self.saturation[i] = 0.0
+        self.last_saturation[i] = 0.0
         self.bias[i] = 0.0
         self.engaged[i] = False
         self._filter(slice(i, i + 1), measured)
@@ -117,7 +121,8 @@ class IntegralGuard:
         disagreement = measured.velocity - self._encoder_velocity(rows, measured.position, measured.motor_rate)
         disagreement = np.where(np.isfinite(disagreement), disagreement, SINGULAR_DISAGREEMENT)
         self.sway_sq[rows] += self.sway_alpha * (disagreement**2 - self.sway_sq[rows])
-        self.saturation[rows] += self.saturation_alpha * (measured.saturation.max(axis=1) - self.saturation[rows])
+        self.last_saturation[rows] = measured.saturation.max(axis=1)
+        self.saturation[rows] += self.saturation_alpha * (self.last_saturation[rows] - self.saturation[rows])
         self.bias[rows] += self.bias_alpha * (measured.position_error - self.bias[rows])
         self.engaged[rows] |= np.abs(self.bias[rows]).max(axis=1) > self.engage_limit
 
@@ -147,11 +152,14 @@ class IntegralGuard:
         """Per system, whether the ``integral_setpoint`` mode's residual acts now: with the ``"saturation"`` gate
         where the motors saturated recently (the loop is held for it), with ``"engaged_saturation"`` there once
         the latch has engaged, with ``"anticipation"`` where the plan's demand ahead (``demand_ahead``) exceeds
-        ``ANTICIPATION_LIMIT``, whether the loop is held or not."""
+        ``ANTICIPATION_LIMIT``, whether the loop is held or not, and with ``"anticipation_unsaturated"`` there
+        only while no motor saturated in the last period (before a saturation, not during it)."""
         if self.residual_gate == "saturation":
             return self.saturating
         if self.residual_gate == "anticipation":
             return self.demand_ahead > ANTICIPATION_LIMIT
+        if self.residual_gate == "anticipation_unsaturated":
+            return (self.demand_ahead > ANTICIPATION_LIMIT) & (self.last_saturation == 0.0)
         return self.engaged & self.saturating
 
     @property
