@@ -63,6 +63,8 @@ def make_model(name: str, env, hyperparams: dict[str, Any], **kwargs: Any) -> Ba
     """
     params = dict(hyperparams)
     policy = params.pop("policy", "MlpPolicy")
+    if policy in POLICIES and name != "sac":
+        raise ValueError(f"policy {policy!r} is a SAC policy, not one for {name}; valid for {name}: 'MlpPolicy'")
     policy = POLICIES.get(policy, policy)  # ours by name (agents.policies); SB3's own names as they are
     zero_init = bool(params.pop("zero_init_policy", False))
     log_std = params.pop("initial_log_std", None)

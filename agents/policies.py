@@ -28,8 +28,8 @@ class ObservedEntries(BaseFeaturesExtractor):
     """
 
     def __init__(self, observation_space: spaces.Box, hidden: int) -> None:
-        size = int(observation_space.shape[0]) - hidden
-        if len(observation_space.shape) != 1 or not 0 < size:
+        size = int(observation_space.shape[0]) - hidden if len(observation_space.shape) == 1 else 0
+        if not 0 < size:
             raise ValueError(
                 f"critic_dims={hidden} must leave the actor at least one of the observation's "
                 f"{observation_space.shape} entries (a flat Box)"

@@ -222,11 +222,12 @@ def validate_config(algo: str, config: dict[str, Any]) -> list[str]:
             if check.allowed.startswith("not"):
                 raise ValueError(f"config key {key!r}: {check.allowed}")
             raise ValueError(f"config key {key}={value!r} for {algo}: allowed {check.allowed}")
-    critic_state = bool(config.get("env_kwargs", {}).get("critic_state", False))
+    critic_state = config.get("env_kwargs", {}).get("critic_state", False) is True  # the env checks the type
     if (config.get("policy") == "AsymmetricMlpPolicy") != critic_state:
         raise ValueError(
-            "config keys policy and env_kwargs.critic_state go together: policy=AsymmetricMlpPolicy needs "
-            f"critic_state=True and the reverse, got {config.get('policy', 'MlpPolicy')!r} and {critic_state!r}"
+            "config keys policy and env_kwargs.critic_state go together: env_kwargs.critic_state=True needs "
+            "policy=AsymmetricMlpPolicy (SAC only), which needs critic_state=True; got "
+            f"{config.get('policy', 'MlpPolicy')!r} and {config.get('env_kwargs', {}).get('critic_state', False)!r}"
         )
     warnings = []
     if algo == "ppo" and config.get("n_steps", 2048) * config.get("n_envs", 1) < 2:

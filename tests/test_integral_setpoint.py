@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import cprd_gym  # noqa: F401 - registers the env ids
+from cprd_gym.physics import kernel as K
 from cprd_gym.physics.dynamics import ideal_voltage_along
 from cprd_gym.physics.kernel import DEMAND_AHEAD_TIMES, OBS_FIELDS, S_STEP
 from cprd_gym.physics.kinematics import jacobian
@@ -170,23 +171,46 @@ def test_the_anticipation_gate_opens_before_the_motors_saturate_and_nowhere_else
     assert all(np.array_equal(a[0], b[0]) for a, b in zip(zero, full, strict=True))
 
 
+def _fresh_demand_ahead(task) -> np.ndarray:
+    """``kernel.demand_ahead`` recomputed now for every system of ``task`` (on a copy of its rows)."""
+    out = np.zeros(task.num)
+    K.demand_ahead(task.mem[: task.num].copy(), out)
+    return out
+
+
 def test_the_unsaturated_anticipation_gate_shuts_after_a_saturated_period():
-    """``residual_gate="anticipation_unsaturated"``: the anticipation gate, shut on every step that follows a
-    period in which a motor saturated, and the residual acts exactly where it is open."""
+    """``residual_gate="anticipation_unsaturated"``: the anticipation gate (its input refreshed at reset and
+    after every step), shut on every step that follows a period in which a motor saturated."""
     kwargs = {**RESIDUAL_FORMULATION, "observe": "full_gate", "residual_gate": "anticipation_unsaturated"}
     env = gym.make("CPRD-Saturating-v0", **kwargs)
     obs, _ = env.reset(seed=4)
     task, gates, after_saturation = env.unwrapped.task, [], []
-    saturated_before = False
-    for _ in range(160):
+    saturated_before, done = False, False
+    while not done:
+        np.testing.assert_array_equal(task.guard.demand_ahead, _fresh_demand_ahead(task))
         anticipating = task.guard.demand_ahead[0] > ANTICIPATION_LIMIT
         assert obs[-1] == float(anticipating and not saturated_before)
         gates.append(obs[-1])
         after_saturation.append(saturated_before)
-        obs, *_, info = env.step(np.zeros(3, np.float32))
-        saturated_before = bool(np.any(info["saturated"]))
+        obs, _, terminated, truncated, info = env.step(np.zeros(3, np.float32))
+        saturated_before, done = bool(np.any(info["saturated"])), terminated or truncated
     assert 1.0 in gates and True in after_saturation  # both cases met on this episode
     assert not any(g and s for g, s in zip(gates, after_saturation, strict=True))
+
+
+def test_the_anticipation_input_is_fresh_after_the_vector_envs_autoresets():
+    """In a batch every system's ``demand_ahead`` is its own plan's, also on the steps that reset some of them."""
+    from cprd_gym.envs.vector import CPRDVectorEnv
+
+    kwargs = {**RESIDUAL_FORMULATION, "observe": "full_gate", "residual_gate": "anticipation_unsaturated"}
+    venv = CPRDVectorEnv(3, max_episode_steps=20, scenario="saturating", **kwargs)
+    venv.reset(seed=7)
+    resets = 0
+    for _ in range(65):
+        _, _, terminated, truncated, _ = venv.step(np.zeros((3, 3), np.float32))
+        resets += int(np.sum(terminated | truncated))
+        np.testing.assert_array_equal(venv.task.guard.demand_ahead, _fresh_demand_ahead(venv.task))
+    assert resets >= 6
 
 
 def test_an_unknown_residual_gate_is_refused_by_name():

@@ -21,9 +21,19 @@ from cprd_gym.task.config import CRITIC_DIM, CRITIC_FIELDS
 SMALL = {"learning_starts": 50, "batch_size": 32, "policy_kwargs": {"net_arch": [16, 16]}}
 
 
-def test_critic_state_appends_the_true_errors_and_leaves_the_rest_alone():
-    plain, critic = gym.make("CPRD-Saturating-v0"), gym.make("CPRD-Saturating-v0", critic_state=True)
-    assert critic.observation_space.shape[0] == plain.observation_space.shape[0] + CRITIC_DIM == 40
+GUARDED_RESIDUAL = {"action_mode": "integral_setpoint", "integral_guard": True, "feedforward": True}
+SETS = [
+    {},  # "full", nothing appended
+    {"observe": "errors_context", "action_mode": "integral", "integral_smoothing": 0.1},  # context, smoothed action
+    {**GUARDED_RESIDUAL, "observe": "full_gate", "residual_gate": "anticipation_unsaturated"},  # the gate field
+]
+
+
+@pytest.mark.parametrize("kwargs", SETS)
+def test_critic_state_appends_the_true_errors_last_and_leaves_the_rest_alone(kwargs):
+    plain = gym.make("CPRD-Saturating-v0", **kwargs)
+    critic = gym.make("CPRD-Saturating-v0", **kwargs, critic_state=True)
+    assert critic.observation_space.shape[0] == plain.observation_space.shape[0] + CRITIC_DIM
     rng = np.random.default_rng(0)
     (a, _), (b, _) = plain.reset(seed=4), critic.reset(seed=4)
     for _ in range(30):
@@ -81,3 +91,11 @@ def test_the_asymmetric_policy_refuses_a_shared_extractor():
     kwargs = {**SMALL, "policy_kwargs": {"share_features_extractor": True}}
     with pytest.raises(ValueError, match="share_features_extractor=False"):
         make_model("sac", env, {"policy": "AsymmetricMlpPolicy", **kwargs}, seed=0, device="cpu")
+
+
+def test_the_asymmetric_policy_is_for_sac_only_through_the_api_too():
+    env = gym.make("CPRD-Saturating-v0", critic_state=True)
+    with pytest.raises(ValueError, match="is a SAC policy, not one for td3"):
+        make_model("td3", env, {"policy": "AsymmetricMlpPolicy"}, seed=0, device="cpu")
+    with pytest.raises(ValueError, match="got 'AsymmetricMlpPolicy' and 'false'"):  # a quoted flag is no flag
+        validate_config("sac", {"policy": "AsymmetricMlpPolicy", "env_kwargs": {"critic_state": "false"}})

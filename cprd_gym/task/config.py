@@ -44,8 +44,9 @@ SMOOTHED_ACTION_FIELD = ("smoothed_action", 3, "integral-mode action after its f
 # guard's 10 s saturation filter, or with "anticipation" the plan's voltage demand ahead).
 GATE_FIELD = ("residual_acting", 1, "1 if the residual acts in the coming period (its gate is open), else 0", "-", 1.0)
 # Appended very last with ``critic_state=True``: the carrier's true tracking error, which the camera and the
-# velocity estimate see only through their noise. For an asymmetric critic (``agents.policies``): the actor
-# of such a policy never reads them, and a rig cannot provide them (export refuses such a task).
+# velocity estimate see only through their noise (paired with the reference sample the measured fields use).
+# For an asymmetric critic (``agents.policies``): the actor of such a policy never reads them, and a rig cannot
+# provide them (export refuses such a task).
 CRITIC_FIELDS = (
     ("true_pos_error", 3, "carrier position error without the camera's noise (critic only)", "m", E_POS),
     ("true_vel_error", 3, "carrier velocity error without the estimate's noise (critic only)", "m/s", E_VEL),
