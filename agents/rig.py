@@ -38,8 +38,9 @@ METADATA_PREFIX = "cprd."
 # modes whose residual is a Cartesian offset dp of the reference.
 LOOP_MODES = ("integral", "integral_setpoint")
 OFFSET_MODES = ("integral", "cartesian", "integral_setpoint")
-# The guard's residual gates (cprd_gym.task.guard.RESIDUAL_GATES) the rig runs: "anticipation" reads the
-# controller model's nominal voltage along the plan, which the rig does not compute.
+# The guard's residual gates (cprd_gym.task.guard.RESIDUAL_GATES) the rig runs: the anticipation gates
+# (guard.ANTICIPATION_GATES) read the controller model's nominal voltage along the plan, which the rig does not
+# compute.
 RIG_RESIDUAL_GATES = ("engaged_saturation", "saturation")
 
 

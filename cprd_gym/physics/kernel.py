@@ -1052,11 +1052,9 @@ O_PREVIEW_NEAR, O_PREVIEW_FAR, O_PD_COMMAND, O_SATURATION, O_RESIDUAL, O_PHASE, 
 @njit(cache=True, error_model="numpy")
 def _reference_at(traj, t, seg, out):
     """Reference at an arbitrary time t (segment found from the start; ``seg`` is scratch)."""
-    hint = 0
-    nseg = int(traj[TRAJ_N_MOVES])
-    while hint + 1 < nseg and t >= traj[TRAJ_MOVES + (hint + 1) * SW + MV_T0]:
-        hint += 1
-    _segment(traj, hint, seg)
+    _, moved = _next_segment(t, traj, 0, seg)
+    if not moved:  # the first move: _next_segment caches a move only when it changes
+        _segment(traj, 0, seg)
     _reference(t, seg, out)
 
 

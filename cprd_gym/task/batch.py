@@ -378,7 +378,7 @@ class TaskBatch:
         return stepped
 
     def _refresh_demand_ahead(self, rows: slice) -> None:
-        """The ``anticipation`` gate's input for the systems ``rows`` (``kernel.demand_ahead``), with that gate."""
+        """The anticipation gates' input for the systems ``rows`` (``kernel.demand_ahead``), with such a gate."""
         if self.guard.residual_gate in ANTICIPATION_GATES:
             K.demand_ahead(self.mem[rows], self.guard.demand_ahead[rows])
 
@@ -393,7 +393,7 @@ class TaskBatch:
         """``integral_setpoint`` mode under the guard: the loop's gain this period (``integral_gain``, 0 where
         the guard holds the loop) and the residual actions, zero except where ``acting`` (the guard's
         ``residual_acting``: with the saturation gates where it holds the loop for saturation, the residual
-        acting instead; with ``"anticipation"`` where the plan's demand ahead is high, beside the loop)."""
+        acting instead; with the anticipation gates where the plan's demand ahead is high, beside the loop)."""
         self.loop_gain[:] = np.where(self.guard.holding, 0.0, self.integral_gain)
         return np.where(acting[:, None], actions, 0.0)
 
