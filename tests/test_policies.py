@@ -49,6 +49,15 @@ def test_critic_state_appends_the_true_errors_last_and_leaves_the_rest_alone(kwa
     assert np.all(noise > 0)
 
 
+def test_critic_state_never_holds_a_non_finite_value():
+    env = gym.make("CPRD-Saturating-v0", critic_state=True)
+    env.reset(seed=1)
+    task = env.unwrapped.task
+    task.states[0, STATE["p"]] = (np.nan, np.inf, -np.inf)  # as a failed episode's last state may be
+    task.states[0, STATE["pd"]] = (1e9, -1e9, np.nan)
+    np.testing.assert_array_equal(task.obs[0, -CRITIC_DIM:], [0.0, 0.0, 0.0, OBS_CLIP, -OBS_CLIP, 0.0])
+
+
 def test_critic_state_is_refused_by_name_and_by_export():
     with pytest.raises(ValueError, match="critic_state must be True or False"):
         gym.make("CPRD-v0", critic_state="yes")

@@ -464,12 +464,13 @@ class TaskBatch:
 
     def _true_errors(self) -> np.ndarray:
         """``CRITIC_FIELDS``: the carrier's position and velocity minus the reference's, without sensor
-        noise, scaled and clipped like the observation's measured errors."""
+        noise, scaled and clipped like the observation's measured errors (non-finite entries, as a failed
+        episode's last state may hold, to 0, as the kernel's ``_clip_observation`` does)."""
         n = self.num
         position = self.states[:n, _STATE_P] - self.aux[:n, _AUX_P_REF]
         velocity = self.states[:n, _STATE_PD] - self.aux[:n, _AUX_PD_REF]
         scaled = np.concatenate([position / CRITIC_FIELDS[0][4], velocity / CRITIC_FIELDS[1][4]], axis=1)
-        return np.clip(scaled, -OBS_CLIP, OBS_CLIP)
+        return np.clip(np.nan_to_num(scaled, nan=0.0, posinf=0.0, neginf=0.0), -OBS_CLIP, OBS_CLIP)
 
     @property
     def status(self) -> np.ndarray:
