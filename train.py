@@ -329,17 +329,16 @@ def load_resume(args, env, run_dir_hint: Path, normalize: bool, task: dict):
 def build_envs(env_id: str, algo: str, seed: int, config: dict[str, Any]):
     """Training and evaluation envs (VecMonitor, VecNormalize when ``normalize``) and the task record
     every saved model carries; pins ``config["env_kwargs"]`` to the values that define the task."""
-    import gymnasium as gym
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from agents.persist import task_record
+    from cprd_gym.envs.registration import registered_formulation
     from cprd_gym.envs.vector import make_sb3_vec_env
     from cprd_gym.task.formulation import MIXTURES
 
     # a task or mixture id is registered with its formulation: resolve it here, so that config.yaml and the
     # task every saved model carries state what the model was trained with
-    registered = {k: v for k, v in gym.registry[env_id].kwargs.items() if k not in ("scenario", "members")}
-    env_kwargs = {**registered, **dict(config.get("env_kwargs") or {})}
+    env_kwargs = {**registered_formulation(env_id), **dict(config.get("env_kwargs") or {})}
     base_env = make_sb3_vec_env(env_id, config["n_envs"], seed=seed, **env_kwargs)
     if base_env.task.action_mode == "setpoint":
         # Pin the action scale, so that evaluation on other scenarios keeps this agent's units.

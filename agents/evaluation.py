@@ -87,7 +87,9 @@ def load_model(path: str | Path) -> Controller:
         env_kwargs, algo = dict(config.get("env_kwargs") or {}), config.get("algo")
     elif (zoo_dir / "args.yml").is_file():
         zoo_args = _zoo_yaml(zoo_dir / "args.yml")
-        env_kwargs, algo = dict(zoo_args.get("env_kwargs") or {}), zoo_args.get("algo")
+        # the zoo writes env_kwargs: null when the registered id carries the formulation
+        registered = _zoo_formulation(zoo_args.get("env"), zoo_dir / "args.yml")
+        env_kwargs, algo = {**registered, **dict(zoo_args.get("env_kwargs") or {})}, zoo_args.get("algo")
         run_dir = zoo_dir
     else:
         raise ValueError(
@@ -135,6 +137,18 @@ _ZooLoader.add_constructor(
     "tag:yaml.org,2002:python/object/apply:collections.OrderedDict",
     lambda loader, node: dict(loader.construct_sequence(node, deep=True)[0]),
 )
+
+
+def _zoo_formulation(env_id: Any, args_path: Path) -> dict:
+    """The formulation the zoo run's registered env id fixes (``registered_formulation``); a CPR-D id is required."""
+    from cprd_gym.envs.registration import registered_formulation
+
+    if not isinstance(env_id, str):
+        raise ValueError(f"{args_path}: no env id (key 'env'), so the model's task is unknown")
+    try:
+        return registered_formulation(env_id)
+    except ValueError as exc:
+        raise ValueError(f"{args_path}: {exc}") from None
 
 
 def _zoo_yaml(path: Path) -> dict:

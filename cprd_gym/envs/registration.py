@@ -46,3 +46,15 @@ def register() -> None:
                 max_episode_steps=round(SCENARIOS[key].duration / period),
                 kwargs={"scenario": key, **DEFAULT_FORMULATION},
             )
+
+
+def registered_formulation(env_id: str) -> dict:
+    """The env keyword arguments a registered CPR-D id fixes beside its scenario or mixture members (the
+    formulation of a task or mixture id, nothing for a scenario id): what a model trained on ``env_id``
+    with no ``env_kwargs`` of its own was trained with. A ``module:`` prefix is ignored; an id that is
+    not registered raises ``ValueError`` naming it."""
+    name = env_id.split(":", 1)[-1]
+    if name not in gym.registry:
+        ids = sorted(k for k in gym.registry if k.startswith("CPRD"))
+        raise ValueError(f"env id {env_id!r} is not registered (CPR-D ids: {ids})")
+    return {k: v for k, v in gym.registry[name].kwargs.items() if k not in ("scenario", "members")}
