@@ -215,6 +215,7 @@ def test_single_env_observation_is_the_batch_row(kwargs):
         ({"cartesian_bound": 0.0}, "cartesian_bound"),
         ({"cartesian_rate": float("nan")}, "cartesian_rate"),
         ({"voltage_bound": 0.0}, "voltage_bound"),
+        ({"integral_gain": -1.0}, "^integral_gain must be > 0"),  # not integral_base_gain, whose range it sets
         ({"action_mode": "torque"}, "cartesian"),
         ({"reward": "fun"}, "pd_relative"),
         ({"reward_weights": {"trackng": 1.0}}, "valid"),

@@ -282,6 +282,7 @@ class TaskConfig:
             raise ValueError(f"integral_dead_zone must be a number in [0, 1), got {self.integral_dead_zone!r}")
         if self.integral_dead_zone > 0 and self.integral_map != "linear":
             raise ValueError(f"integral_dead_zone needs integral_map='linear', got {self.integral_map!r}")
+        self._check_ranges()  # integral_gain > 0 first: the base gain's range is read from it
         base = self.integral_base_gain
         if not (is_finite_number(base) and 0.0 <= base < float(self.integral_gain)):
             raise ValueError(
@@ -296,7 +297,6 @@ class TaskConfig:
         if self.reward not in REWARD_MODES:
             raise ValueError(f"reward must be one of {REWARD_MODES}, got {self.reward!r}")
         bound = _setpoint_bounds(self.setpoint_bound, scenario)
-        self._check_ranges()
         randomization = Randomization.from_arg(self.randomize)
         if randomization is not None and randomization.delay >= n_sub // slices:
             raise ValueError(
