@@ -15,6 +15,7 @@ import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
 from agents.evaluation import VALIDATION_SEED0
+from cprd_gym.experiments.cli import int_in
 from cprd_gym.physics.kernel import AUX, STATE
 from cprd_gym.task.formulation import DEFAULT_FORMULATION
 
@@ -39,7 +40,7 @@ def episode(action: float, seed: int) -> tuple[float, float, int]:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=6, choices=range(1, 101), metavar="N (1-100)")
+    parser.add_argument("--episodes", type=int_in(1, 100), default=6, metavar="N (1-100)")
     args = parser.parse_args(argv)
     seeds = [VALIDATION_SEED0 + i for i in range(args.episodes)]
     for action in ACTIONS:

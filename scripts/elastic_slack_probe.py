@@ -22,6 +22,7 @@ import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
 from agents.evaluation import VALIDATION_SEED0
+from cprd_gym.experiments.cli import int_in
 from cprd_gym.physics import kernel as K
 from cprd_gym.physics.dynamics import load_force, load_torque, segment_tensions
 from cprd_gym.physics.simulator import log_to_dict
@@ -62,7 +63,7 @@ def episode(env: gym.Env, seed: int) -> dict[str, float]:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=200, choices=range(1, 1001), metavar="N (1-1000)")
+    parser.add_argument("--episodes", type=int_in(1, 1_000), default=200, metavar="N (1-1000)")
     args = parser.parse_args(argv)
     env = gym.make("CPRD-Elastic-v0", agent_period=0.05)
     rows = [episode(env, VALIDATION_SEED0 + i) for i in range(args.episodes)]

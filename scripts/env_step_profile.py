@@ -20,12 +20,13 @@ import gymnasium as gym
 import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
+from cprd_gym.experiments.cli import int_in
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--calls", type=int, default=1000, choices=range(100, 100_001), metavar="N (100-100000)")
-    parser.add_argument("--rounds", type=int, default=30, choices=range(1, 201), metavar="N (1-200)")
+    parser.add_argument("--calls", type=int_in(100, 100_000), default=1000, metavar="N (100-100000)")
+    parser.add_argument("--rounds", type=int_in(1, 200), default=30, metavar="N (1-200)")
     args = parser.parse_args(argv)
     env = gym.make("CPRD-v0", agent_period=0.01)
     env.reset(seed=0)

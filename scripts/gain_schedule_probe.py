@@ -16,6 +16,7 @@ import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
 from agents.evaluation import VALIDATION_SEED0
+from cprd_gym.experiments.cli import int_in
 from cprd_gym.physics import kernel as K
 from cprd_gym.task.config import TaskConfig
 from cprd_gym.task.formulation import DEFAULT_FORMULATION
@@ -45,7 +46,7 @@ def mean_squared_error(k_move: float, k_hold: float, seeds: list[int]) -> float:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=10, choices=range(1, 101), metavar="N (1-100)")
+    parser.add_argument("--episodes", type=int_in(1, 100), default=10, metavar="N (1-100)")
     args = parser.parse_args(argv)
     seeds = [VALIDATION_SEED0 + i for i in range(args.episodes)]
     base = mean_squared_error(0, 0, seeds)  # gain 0: PD + u^o

@@ -19,6 +19,7 @@ import numpy as np
 
 from agents.classical import classical_controller, guarded_reference
 from agents.evaluation import EVAL_SEED0, SCENARIO_IDS, VALIDATION_SEED0, Controller, run_episode
+from cprd_gym.experiments.cli import int_in
 from cprd_gym.task.guard import ENGAGE_LIMIT
 
 SEED0 = {"evaluation": EVAL_SEED0, "validation": VALIDATION_SEED0}
@@ -40,7 +41,7 @@ def controllers(randomize: bool, latches: list[float]) -> tuple[Controller, dict
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=10, choices=range(1, 101), metavar="N (1-100)")
+    parser.add_argument("--episodes", type=int_in(1, 100), default=10, metavar="N (1-100)")
     parser.add_argument("--engage-limit", type=float, nargs="+", default=[1e3 * ENGAGE_LIMIT], metavar="MM (> 0)")
     parser.add_argument("--seeds", choices=sorted(SEED0), default="evaluation")
     args = parser.parse_args(argv)

@@ -30,6 +30,7 @@ import numpy as np
 import cprd_gym  # noqa: F401  (registers the env ids)
 from cprd_gym.experiments.bench import kernel_batch_ns, kernel_single_ns
 from cprd_gym.experiments.c_limit import CLoop, paired_rounds
+from cprd_gym.experiments.cli import int_in
 from cprd_gym.physics import kernel as current
 from cprd_gym.physics.params import CPRDParams
 
@@ -83,7 +84,7 @@ def kernel_episode_ns(rows: tuple[np.ndarray, np.ndarray, int], kernel: ModuleTy
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--against", required=True, help="git revision of the other kernel (e.g. HEAD~1)")
-    parser.add_argument("--rounds", type=int, default=5, choices=range(1, 21), metavar="N (1-20)")
+    parser.add_argument("--rounds", type=int_in(1, 20), default=5, metavar="N (1-20)")
     args = parser.parse_args(argv)
     loop = CLoop.build()
     if loop is None:

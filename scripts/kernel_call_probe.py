@@ -14,12 +14,13 @@ import argparse
 
 from cprd_gym.experiments.bench import kernel_single_ns
 from cprd_gym.experiments.c_limit import CLoop, paired_rounds
+from cprd_gym.experiments.cli import int_in
 from cprd_gym.physics.params import CPRDParams
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rounds", type=int, default=3, choices=range(1, 21), metavar="N (1-20)")
+    parser.add_argument("--rounds", type=int_in(1, 20), default=3, metavar="N (1-20)")
     args = parser.parse_args(argv)
     loop = CLoop.build()
     if loop is None:

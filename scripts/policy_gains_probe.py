@@ -17,6 +17,7 @@ import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
 from agents.evaluation import VALIDATION_SEED0, load_model
+from cprd_gym.experiments.cli import int_in
 from cprd_gym.task.config import TaskConfig
 
 
@@ -49,7 +50,7 @@ def describe(actions: np.ndarray, full_gain: float) -> str:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("models", nargs="+", help="saved agents (.zip) of the guarded integral formulation")
-    parser.add_argument("--episodes", type=int, default=4, choices=range(1, 101), metavar="N (1-100)")
+    parser.add_argument("--episodes", type=int_in(1, 100), default=4, metavar="N (1-100)")
     args = parser.parse_args(argv)
     for path in args.models:
         ctrl = load_model(path)

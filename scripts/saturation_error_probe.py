@@ -20,6 +20,7 @@ import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
 from agents.evaluation import VALIDATION_SEED0
+from cprd_gym.experiments.cli import int_in
 from cprd_gym.physics import kernel as K
 from cprd_gym.task.config import TaskConfig
 
@@ -71,7 +72,7 @@ def lead(c: float, gated: bool):
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=6, choices=range(1, 201), metavar="N (1-200)")
+    parser.add_argument("--episodes", type=int_in(1, 200), default=6, metavar="N (1-200)")
     args = parser.parse_args(argv)
     seeds = [VALIDATION_SEED0 + i for i in range(args.episodes)]
     base = [run(s, "voltage", lambda obs: np.zeros(3)) for s in seeds]

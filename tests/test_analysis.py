@@ -58,3 +58,21 @@ def test_elastic_study_converges_and_finds_the_paper_wind_infeasible():
     full = [r for r in rows if r["wind"] == 100 and np.isfinite(r["EA"])]
     assert len(full) == len(ELASTIC_STIFFNESS) and all(r["end"] for r in full)
     assert "| 100 | rigid |" in elastic_table(rows)
+
+
+@pytest.mark.parametrize(
+    "module, argv, message",
+    [
+        ("cprd_gym.experiments.paper", ["--log-every", "0"], "--log-every: must be an integer in [1, 100000], got '0'"),
+        ("cprd_gym.experiments.analysis", ["--resolution", "1"], "must be an integer in [3, 400], got '1'"),
+    ],
+)
+def test_the_experiment_tools_refuse_bad_counts_in_one_line_before_any_file(module, argv, message, tmp_path, capsys):
+    import importlib
+
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit):
+        importlib.import_module(module).main([*argv, "--out", str(out)])
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert message in lines[-1] and len(lines[-1]) < 200
+    assert not out.exists()

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from cprd_gym.atomic import atomic_write
+from cprd_gym.experiments.cli import int_in
 from cprd_gym.experiments.paper import metrics, run_example
 from cprd_gym.physics.dynamics import load_force, load_torque, segment_tensions
 from cprd_gym.physics.kinematics import jacobian, jacobian_dot_p_dot
@@ -276,7 +277,13 @@ def plot_sensitivity(out: Path, results: dict[str, list[dict]]) -> Path:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description="Workspace and sensitivity analysis of the CPR-D model.")
     parser.add_argument("--out", type=Path, default=Path("out/analysis"))
-    parser.add_argument("--resolution", type=int, default=33, help="grid points along x (y scales with the box)")
+    parser.add_argument(
+        "--resolution",
+        type=int_in(3, 400),
+        default=33,
+        metavar="N (3-400)",
+        help="grid points along x (y scales with the box)",
+    )
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)
     params = CPRDParams()

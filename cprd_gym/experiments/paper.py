@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from cprd_gym.atomic import atomic_path, atomic_write
+from cprd_gym.experiments.cli import int_in
 from cprd_gym.physics.disturbances import Disturbance
 from cprd_gym.physics.params import CPRDParams
 from cprd_gym.physics.simulator import ControllerConfig, simulate
@@ -178,7 +179,13 @@ def make_figures(out: Path, logs: dict[int, dict[str, np.ndarray]], params: CPRD
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description="Reproduce the paper's Examples 1 and 2.")
     parser.add_argument("--out", type=Path, default=Path("out/paper"), help="folder for PNGs and examples.md")
-    parser.add_argument("--log-every", type=int, default=10, help="log one row every N substeps (1 = 10 kHz)")
+    parser.add_argument(
+        "--log-every",
+        type=int_in(1, 100_000),
+        default=10,
+        metavar="N (1-100000)",
+        help="log one row every N substeps (1 = 10 kHz)",
+    )
     args = parser.parse_args(argv)
     logs = {n: run_example(n, log_every=args.log_every) for n in EXAMPLES}
     results = {n: metrics(log) for n, log in logs.items()}
