@@ -9,6 +9,11 @@ prints per scenario: the share of steps with the gate open, the share with a mot
 the squared tracking error of the saturated steps that falls in steps with the gate open, how many steps
 the gate opened before each episode's first saturated step, and the largest demand seen. README: "What was
 tried on 2026-12-18", C21.
+
+``--per-episode`` prints instead, per CPRD-Saturating-v0 episode, the largest demand ahead, the RMSE, the
+share of steps with a motor saturated and with the demand above 1 (the plan asking more than u_max), on the
+validation seeds and then on the training seeds 0 .. ``--training-episodes`` - 1: whether the plan's demand
+tells the episodes whose error stays large apart from the others (README: "What was tried on 2026-12-20").
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
 from agents.evaluation import VALIDATION_SEED0
+from cprd_gym.experiments.cli import int_in
 from cprd_gym.task.formulation import RESIDUAL_FORMULATION
 
 SCENARIOS = ("CPRD-v0", "CPRD-Saturating-v0", "CPRD-Elastic-v0", "CPRD-Paper1-v0", "CPRD-Paper2-v0")
@@ -48,10 +54,26 @@ def lead_steps(run: dict[str, np.ndarray]) -> int | None:
     return first_saturated - int(np.argmax(run["gate"])) if run["gate"][: first_saturated + 1].any() else -1
 
 
+def print_per_episode(seeds: list[int]) -> None:
+    """One line per CPRD-Saturating-v0 episode of ``seeds`` at the zero action (``--per-episode``)."""
+    for seed in seeds:
+        run = episode("CPRD-Saturating-v0", seed)
+        print(
+            f"seed {seed:7d}  largest demand {run['demand'].max():.2f} u_max  RMSE "
+            f"{np.sqrt(run['squared'].mean()) * 1e3:7.3f} mm  saturated {run['saturated'].mean():6.1%}  "
+            f"demand above u_max {(run['demand'] > 1.0).mean():6.1%}"
+        )
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--episodes", type=int, default=10, choices=range(1, 201), metavar="N (1-200)")
+    parser.add_argument("--episodes", type=int_in(1, 200), default=10, metavar="N (1-200)")
+    parser.add_argument("--per-episode", action="store_true", help="per-episode demand and RMSE on Saturating")
+    parser.add_argument("--training-episodes", type=int_in(0, 200), default=30, metavar="N (0-200)")
     args = parser.parse_args(argv)
+    if args.per_episode:
+        print_per_episode([VALIDATION_SEED0 + i for i in range(args.episodes)] + list(range(args.training_episodes)))
+        return
     for env_id in SCENARIOS:
         n = 1 if "Paper" in env_id else args.episodes
         runs = [episode(env_id, VALIDATION_SEED0 + i) for i in range(n)]
