@@ -143,8 +143,8 @@ def _zoo_formulation(env_id: Any, args_path: Path) -> dict:
     """The formulation the zoo run's registered env id fixes (``registered_formulation``); a CPR-D id is required."""
     from cprd_gym.envs.registration import registered_formulation
 
-    if not isinstance(env_id, str):
-        raise ValueError(f"{args_path}: no env id (key 'env'), so the model's task is unknown")
+    if not isinstance(env_id, str) or not env_id.split(":", 1)[-1].startswith("CPRD"):
+        raise ValueError(f"{args_path}: env must be a CPR-D id (key 'env'), got {env_id!r}: the task is unknown")
     try:
         return registered_formulation(env_id)
     except ValueError as exc:

@@ -63,7 +63,7 @@ def test_elastic_study_converges_and_finds_the_paper_wind_infeasible():
 @pytest.mark.parametrize(
     "module, argv, message",
     [
-        ("cprd_gym.experiments.paper", ["--log-every", "0"], "--log-every: must be an integer in [1, 100000], got '0'"),
+        ("cprd_gym.experiments.paper", ["--log-every", "0"], "--log-every: must be an integer in [1, 1000], got '0'"),
         ("cprd_gym.experiments.analysis", ["--resolution", "1"], "must be an integer in [3, 400], got '1'"),
     ],
 )

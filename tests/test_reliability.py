@@ -191,6 +191,10 @@ def test_a_zoo_model_of_a_task_id_is_evaluated_with_the_ids_formulation(tmp_path
     (run / "CPRD-Mix-v0" / "args.yml").write_text(yaml.dump(zoo_args))
     with pytest.raises(ValueError, match="CPRD-Nowhere-v0.*not registered"):
         load_model(run / "CPRD-Mix-v0.zip")
+    zoo_args["env"] = "Pendulum-v1"  # registered, but not a CPR-D task: refused, not evaluated with no formulation
+    (run / "CPRD-Mix-v0" / "args.yml").write_text(yaml.dump(zoo_args))
+    with pytest.raises(ValueError, match="env must be a CPR-D id"):
+        load_model(run / "CPRD-Mix-v0.zip")
 
 
 # 3. SIGTERM saves; a second SIGINT during the save waits for it ------------------------------------------

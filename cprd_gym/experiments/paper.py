@@ -181,9 +181,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=Path("out/paper"), help="folder for PNGs and examples.md")
     parser.add_argument(
         "--log-every",
-        type=int_in(1, 100_000),
+        type=int_in(1, 1000),  # the metrics need rows: 1000 leaves 40 of each 4 s example
         default=10,
-        metavar="N (1-100000)",
+        metavar="N (1-1000)",
         help="log one row every N substeps (1 = 10 kHz)",
     )
     args = parser.parse_args(argv)
