@@ -12,14 +12,13 @@ printed. README: "Speed", the 2026-12-20 paragraph.
 from __future__ import annotations
 
 import argparse
-import time
 
 import gymnasium as gym
-import numpy as np
 
 import cprd_gym  # noqa: F401 - registers the env ids
 from cprd_gym.experiments.c_limit import CLoop, paired_rounds
 from cprd_gym.experiments.cli import int_in
+from cprd_gym.experiments.env_bench import timed_steps
 
 VARIANTS = ("as it is", "without the wrappers", "without the info and reward-term dicts")
 
@@ -31,16 +30,10 @@ def steps_per_second(variant: str, steps: int) -> float:
         env.unwrapped.task.info_one = lambda i: {}
         env.unwrapped.task.reward_terms = lambda i: {}
     stepper = env.unwrapped if variant == VARIANTS[1] else env
+    env.reset(seed=0)
+    timed_steps(env, 50, stepper=stepper)  # warm-up, as the bench's
     env.reset(seed=1)
-    action = np.zeros(3, dtype=np.float32)
-    paused, t0 = 0.0, time.perf_counter()
-    for _ in range(steps):
-        _, _, terminated, truncated, _ = stepper.step(action)
-        if terminated or truncated:
-            t1 = time.perf_counter()
-            env.reset()
-            paused += time.perf_counter() - t1
-    rate = steps / (time.perf_counter() - t0 - paused)
+    rate = timed_steps(env, steps, stepper=stepper)
     env.close()
     return rate
 

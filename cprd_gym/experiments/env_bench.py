@@ -22,9 +22,19 @@ def single_env_steps_per_second(env_id: str = "CPRD-v0", steps: int = 20_000, wi
     for _ in range(50):
         env.step(action)
     env.reset(seed=1)
+    rate = timed_steps(env, steps, with_resets)
+    env.close()
+    return rate
+
+
+def timed_steps(env: gym.Env, steps: int, with_resets: bool = False, stepper: gym.Env | None = None) -> float:
+    """Steps/s of ``steps`` zero-action calls of ``stepper.step`` (``env``'s by default), ``env`` reset whenever
+    an episode ends; without ``with_resets`` (the steady state) the resets are off the clock."""
+    stepper = stepper or env
+    action = np.zeros(3, dtype=np.float32)
     paused, t0 = 0.0, time.perf_counter()
     for _ in range(steps):
-        _, _, terminated, truncated, _ = env.step(action)
+        _, _, terminated, truncated, _ = stepper.step(action)
         if terminated or truncated:
             if with_resets:
                 env.reset()
@@ -32,9 +42,7 @@ def single_env_steps_per_second(env_id: str = "CPRD-v0", steps: int = 20_000, wi
                 t1 = time.perf_counter()
                 env.reset()
                 paused += time.perf_counter() - t1
-    rate = steps / (time.perf_counter() - t0 - paused)
-    env.close()
-    return rate
+    return steps / (time.perf_counter() - t0 - paused)
 
 
 def vector_env_steps_per_second(env_id: str = "CPRD-v0", num_envs: int = 64, steps: int = 300) -> float:
