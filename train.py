@@ -359,14 +359,14 @@ def build_envs(env_id: str, algo: str, seed: int, config: dict[str, Any]):
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    import gymnasium as gym
 
     import cprd_gym  # noqa: F401 - registers the env ids
+    from cprd_gym.envs.registration import cprd_id
 
-    env_id = args.env.split(":")[-1]
-    if env_id not in gym.registry or not env_id.startswith("CPRD"):
-        ids = sorted(k for k in gym.registry if k.startswith("CPRD"))
-        return _error(f"unknown env id {args.env!r}; valid: {ids}")
+    try:
+        env_id = cprd_id(args.env)
+    except ValueError as exc:
+        return _error(str(exc))
     try:
         check_args(args)
         config, warnings = resolve_config(args, env_id)

@@ -143,7 +143,7 @@ def _zoo_formulation(env_id: Any, args_path: Path) -> dict:
     """The formulation the zoo run's registered env id fixes (``registered_formulation``); a CPR-D id is required."""
     from cprd_gym.envs.registration import registered_formulation
 
-    if not isinstance(env_id, str) or not env_id.split(":", 1)[-1].startswith("CPRD"):
+    if not isinstance(env_id, str):
         raise ValueError(f"{args_path}: env must be a CPR-D id (key 'env'), got {env_id!r}: the task is unknown")
     try:
         return registered_formulation(env_id)

@@ -48,13 +48,19 @@ def register() -> None:
             )
 
 
+def cprd_id(env_id: str) -> str:
+    """``env_id`` without a ``module:`` prefix, when it is a registered CPR-D id; else ``ValueError`` listing them."""
+    name = env_id.split(":", 1)[-1]
+    if name not in gym.registry or not name.startswith("CPRD"):
+        ids = sorted(k for k in gym.registry if k.startswith("CPRD"))
+        raise ValueError(
+            f"unknown env id {env_id!r} (not registered, or not a CPR-D one): env must be a CPR-D id, one of {ids}"
+        )
+    return name
+
+
 def registered_formulation(env_id: str) -> dict:
     """The env keyword arguments a registered CPR-D id fixes beside its scenario or mixture members (the
     formulation of a task or mixture id, nothing for a scenario id): what a model trained on ``env_id``
-    with no ``env_kwargs`` of its own was trained with. A ``module:`` prefix is ignored; an id that is
-    not registered raises ``ValueError`` naming it."""
-    name = env_id.split(":", 1)[-1]
-    if name not in gym.registry:
-        ids = sorted(k for k in gym.registry if k.startswith("CPRD"))
-        raise ValueError(f"env id {env_id!r} is not registered (CPR-D ids: {ids})")
-    return {k: v for k, v in gym.registry[name].kwargs.items() if k not in ("scenario", "members")}
+    with no ``env_kwargs`` of its own was trained with. The id is checked by :func:`cprd_id`."""
+    return {k: v for k, v in gym.registry[cprd_id(env_id)].kwargs.items() if k not in ("scenario", "members")}

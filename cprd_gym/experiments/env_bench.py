@@ -18,9 +18,7 @@ def single_env_steps_per_second(env_id: str = "CPRD-v0", steps: int = 20_000, wi
     timing of ``steps`` steps (:func:`print_env_bench` repeats it in rounds)."""
     env = gym.make(env_id, agent_period=0.01)
     env.reset(seed=0)
-    action = np.zeros(3, dtype=np.float32)
-    for _ in range(50):
-        env.step(action)
+    timed_steps(env, 50)  # warm-up
     env.reset(seed=1)
     rate = timed_steps(env, steps, with_resets)
     env.close()
