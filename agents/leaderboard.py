@@ -33,7 +33,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from agents.leaderboard_tracks import (  # noqa: F401 - re-exported: the command's names
+from agents.evaluation.tracks import (  # noqa: F401 - re-exported: the command's names
     ALGOS,
     CACHE_DIR,
     CLASSICAL_COLUMNS,
@@ -597,7 +597,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     sm.add_argument("--name", default=None, help="the row's algorithm name (with --model)")
     sm.add_argument("--csv", type=Path, default=None, help="CSV of the results' columns")
     sm.add_argument("--model", nargs="+", default=[], metavar="SEED=PATH", help="one model zip per training seed")
-    for q in (run, sm, rep):
+    for q in (run, sm, rep, st):
         q.add_argument("--results", type=Path, default=RESULTS_CSV, help=argparse.SUPPRESS)
     rep.add_argument("--out", type=Path, default=DOCS, help="folder of leaderboard.md (default docs/leaderboard)")
     rep.add_argument("--no-storage", action="store_true", help="report from the CSV files only")
@@ -649,8 +649,8 @@ def main(argv: list[str] | None = None) -> int:
         if args.command == "submit":
             return submit(args)
         if args.command == "status":
-            return status(args.storage)
-        from agents.leaderboard_report import write_report
+            return status(args.storage, args.results)
+        from agents.evaluation.leaderboard_report import write_report
 
         if not args.no_storage and storage_present(args.storage):
             n = export(args.storage, args.results)
@@ -687,8 +687,8 @@ def cell_state(storage, track: Track, algo: str, seed: int) -> str:
     return ("waiting" if any(t.state == TrialState.WAITING for t in trials) else "not started") + note
 
 
-def status(url: str) -> int:
-    """Print every protocol cell's state (track x algorithm x seed) in the storage."""
+def status(url: str, results: Path = RESULTS_CSV) -> int:
+    """Print every protocol cell's state (track x algorithm x seed): in the results table, or in the storage."""
     import optuna
 
     from agents.study import open_storage
@@ -697,9 +697,12 @@ def status(url: str) -> int:
     storage = open_storage(url)
     done = total = 0
     for track in TRACKS.values():
+        recorded = recorded_cells(results, track, track.timesteps, EPISODES)
         for algo in ALGOS:
             for seed in SEEDS:
                 state = cell_state(storage, track, algo, seed)
+                if (algo, seed) in recorded and not state.startswith("done"):
+                    state = f"done (in {results.name})"
                 done += state.startswith("done")
                 total += 1
                 print(f"{track.name:10s} {algo:4s} seed {seed}: {state}")

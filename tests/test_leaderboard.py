@@ -19,7 +19,7 @@ import pytest
 import yaml
 
 from agents import leaderboard as lb
-from agents.leaderboard_report import committed_digest, table_numbers, write_report
+from agents.evaluation.leaderboard_report import committed_digest, table_numbers, write_report
 
 ROOT = Path(__file__).resolve().parents[1]
 FIGURES = ("rmse_mm", "rmse_vs_pd", "rmse_vs_one", "rmse_vs_oracle", "saturation_pct", "slack_pct", "failures")
@@ -57,7 +57,7 @@ def test_the_committed_table_is_the_committed_csv():
     lines = markdown.splitlines()
     for key, text in table_numbers(rows).items():
         track, label, task = key.split("|")
-        section = lines[lines.index(f"## The {track} track"):]
+        section = lines[lines.index(f"## The {track} track") :]
         head = next(line for line in section if line.startswith("| row |")).split(" | ")
         row = next(line for line in section if line.startswith(f"| {label} |")).split(" | ")
         assert row[head.index(task)] == text, key
@@ -155,6 +155,17 @@ def test_a_cell_whose_worker_died_is_redone_and_recorded_once(tmp_path, monkeypa
     assert run("run", *args, "--storage", url, "--runs-dir", str(tmp_path / "runs"), "--heartbeat", "1") == 0
     info = study.collect(cell, grid)
     assert list(info["kept"]) == [("sac", "CPRD-Mix-v1", 1)] and info["failed"] == [trial.number]
+
+
+def test_status_counts_the_cells_of_the_committed_table_on_a_fresh_storage(tmp_path, capsys):
+    rows = [r for r in lb.read_csv(lb.RESULTS_CSV) if r["source"] == "leaderboard run"]
+    table = write(
+        tmp_path / "results.csv", [r for r in rows if (r["track"], r["algo"], r["seed"]) == ("structured", "sac", "0")]
+    )
+    assert run("status", "--storage", f"sqlite:///{tmp_path}/fresh.db", "--results", str(table)) == 0
+    out = capsys.readouterr().out
+    assert "structured sac  seed 0: done (in results.csv)" in out and "structured sac  seed 1: -" in out
+    assert out.rstrip().endswith("1/40 protocol cells done")
 
 
 def protocol_rows(rows: list[dict]) -> list[dict]:

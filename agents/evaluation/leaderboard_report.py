@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from agents.leaderboard_tracks import (
+from agents.evaluation.tracks import (
     CLASSICAL_CSV,
     CLASSICAL_ROLES,
     CURVES_CSV,
@@ -252,7 +252,7 @@ def track_section(track: Track, rows: list[dict], classical: list[dict], curves:
     lines += improvement_table(track, rows, bars) + ["", "**Wall time** (training with its periodic evaluations; "
                                                      "then the evaluation):", ""]  # fmt: skip
     lines += wall_time_lines(track, rows) + [""]
-    from agents.leaderboard_plots import learning_curve_plot, profile_plot
+    from agents.evaluation.leaderboard_plots import learning_curve_plot, profile_plot
 
     references = {}
     for role in ("PD+FF", "one tuning", "oracle"):
@@ -294,7 +294,7 @@ def committed_digest(markdown: str) -> str | None:
     """The ``results.csv`` digest a generated ``leaderboard.md`` names."""
     for line in io.StringIO(markdown):
         if line.startswith(DIGEST_LINE):
-            return line[len(DIGEST_LINE):].split("`")[1]
+            return line[len(DIGEST_LINE) :].split("`")[1]
     return None
 
 

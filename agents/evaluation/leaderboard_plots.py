@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.leaderboard_tracks import Track
+from agents.evaluation.tracks import Track
 
 TAUS = np.geomspace(0.005, 2.0, 81)  # RMSE / PD thresholds
 
