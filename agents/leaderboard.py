@@ -650,13 +650,16 @@ def main(argv: list[str] | None = None) -> int:
             return submit(args)
         if args.command == "status":
             return status(args.storage, args.results)
-        from agents.evaluation.leaderboard_report import write_report
+        from agents.evaluation.leaderboard_report import write_report, write_summary
 
         if not args.no_storage and storage_present(args.storage):
             n = export(args.storage, args.results)
             print(f"{args.results}: {n} row(s) added or changed from {args.storage}")
         write_report(args.results, args.out)
         print(f"wrote {args.out / 'leaderboard.md'}")
+        if args.out.resolve() == DOCS.resolve():
+            write_summary(args.results, ROOT / "README.md")
+            print("wrote the leaderboard summary of README.md")
         return 0
     except (LeaderboardError, StudyError) as exc:
         print(f"error: {exc}", file=sys.stderr)

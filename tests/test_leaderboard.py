@@ -19,7 +19,15 @@ import pytest
 import yaml
 
 from agents import leaderboard as lb
-from agents.evaluation.leaderboard_report import committed_digest, table_numbers, write_report
+from agents.evaluation.leaderboard_report import (
+    SUMMARY_BEGIN,
+    SUMMARY_END,
+    committed_digest,
+    replace_summary,
+    summary,
+    table_numbers,
+    write_report,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 FIGURES = ("rmse_mm", "rmse_vs_pd", "rmse_vs_one", "rmse_vs_oracle", "saturation_pct", "slack_pct", "failures")
@@ -65,6 +73,16 @@ def test_the_committed_table_is_the_committed_csv():
         path = ROOT / r["model"]
         if r["source"] == "leaderboard run" and not Path(r["model"]).is_absolute():
             assert hashlib.sha256(path.read_bytes()).hexdigest() == r["model_sha256"], r["model"]
+
+
+def test_the_readme_summary_is_the_committed_csv():
+    """README's leaderboard block is what the report writes from the committed results.csv."""
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split(SUMMARY_BEGIN + "\n")[1].split(SUMMARY_END)[0]
+    assert block == summary(ROOT / "docs" / "leaderboard" / "results.csv") + "\n"
+    assert replace_summary(readme, "x") != readme
+    with pytest.raises(ValueError, match="summary markers"):
+        replace_summary("no markers here", "x")
 
 
 def run(*args: str) -> int:

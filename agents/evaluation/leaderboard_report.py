@@ -31,6 +31,8 @@ from agents.evaluation.tracks import (
 )
 
 DIGEST_LINE = "Generated from `results.csv` sha256 "
+SUMMARY_BEGIN = "<!-- leaderboard summary: written by python -m agents.leaderboard report -->"
+SUMMARY_END = "<!-- end of the leaderboard summary -->"
 
 
 def group_label(row: dict[str, str], track: Track) -> str:
@@ -227,9 +229,7 @@ def track_section(track: Track, rows: list[dict], classical: list[dict], curves:
     from cprd_gym.envs.registration import registered_formulation
     from cprd_gym.task.formulation import benchmark_scenario
 
-    bars = classical_scores(classical, EPISODES) or classical_scores(
-        classical, max((int(r["episodes"]) for r in classical), default=0)
-    )
+    bars = classical_bars(classical)
     n_ep = next(iter(bars.values()))["episodes"] if bars else "-"
     lines = [
         f"## The {track.name} track",
@@ -288,6 +288,43 @@ def write_report(results: Path, out: Path) -> str:
     text = "\n".join(lines) + "\n"
     atomic_write(Path(out) / "leaderboard.md", text)
     return text
+
+
+def classical_bars(classical: list[dict[str, str]]) -> dict[tuple[str, str], dict]:
+    """The classical rows on the protocol's episodes (or, for a table without them, on the most episodes)."""
+    return classical_scores(classical, EPISODES) or classical_scores(
+        classical, max((int(r["episodes"]) for r in classical), default=0)
+    )
+
+
+def summary(results: Path) -> str:
+    """Every track's headline table (IQM of RMSE / PD per task, beside the classical rows): the README's."""
+    rows = read_csv(results)
+    bars = classical_bars(read_csv(Path(results).parent / CLASSICAL_CSV.name))
+    lines = []
+    for track in TRACKS.values():
+        lines += [f"**{track.name.capitalize()} track** (train on `{track.train_id}`):", ""]
+        lines += headline_table(track, rows, bars) + [""]
+    return "\n".join(lines)
+
+
+def replace_summary(text: str, block: str) -> str:
+    """``text`` with what stands between the summary markers replaced by ``block``."""
+    head, sep, rest = text.partition(SUMMARY_BEGIN + "\n")
+    _, sep2, tail = rest.partition(SUMMARY_END)
+    if not (sep and sep2):
+        raise ValueError(f"the summary markers {SUMMARY_BEGIN!r} ... {SUMMARY_END!r} are missing")
+    return head + sep + block + "\n" + sep2 + tail
+
+
+def write_summary(results: Path, readme: Path) -> None:
+    """Rewrite the summary block of ``readme`` from ``results`` (atomically; only when it changes)."""
+    from agents.training.persist import atomic_write
+
+    text = Path(readme).read_text()
+    new = replace_summary(text, summary(results))
+    if new != text:
+        atomic_write(Path(readme), new)
 
 
 def committed_digest(markdown: str) -> str | None:
