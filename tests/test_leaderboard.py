@@ -85,6 +85,15 @@ def test_the_readme_summary_is_the_committed_csv():
         replace_summary("no markers here", "x")
 
 
+def test_a_fixed_example_run_once_is_a_classical_bar_for_any_episode_count():
+    from agents.evaluation.leaderboard_report import classical_scores
+
+    row = {"role": "PD", "controller": "PD", "seed0": "4000000", "rmse_mm": "1", "rmse_vs_pd": "1", "failures": "0"}
+    rows = [{**row, "scenario": "CPRD-Paper1-v0", "episodes": "1"}, {**row, "scenario": "CPRD-v0", "episodes": "1"},
+            {**row, "scenario": "CPRD-Saturating-v0", "episodes": "50"}]  # fmt: skip
+    assert sorted(classical_scores(rows, 50)) == [("CPRD-Paper1-v0", "PD"), ("CPRD-Saturating-v0", "PD")]
+
+
 def run(*args: str) -> int:
     return lb.main(list(args))
 

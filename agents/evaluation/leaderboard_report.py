@@ -69,8 +69,15 @@ def point_estimates(rows: list[dict[str, str]], track: Track) -> dict[tuple[str,
 
 
 def classical_scores(classical: list[dict[str, str]], episodes: int) -> dict[tuple[str, str], dict]:
-    """``{(scenario, role): row}`` of the classical rows on ``episodes`` evaluation episodes."""
-    return {(r["scenario"], r["role"]): r for r in classical if int(r["episodes"]) == episodes}
+    """``{(scenario, role): row}`` of the classical rows on ``episodes`` evaluation episodes (a fixed scenario,
+    one of the paper's Examples, is run once by the benchmark: its one episode stands for any number)."""
+    from cprd_gym.task.scenarios import ENV_IDS, SCENARIOS
+
+    def counts(r: dict[str, str]) -> bool:
+        fixed = r["scenario"] in ENV_IDS and SCENARIOS[ENV_IDS[r["scenario"]]].draws_nothing
+        return int(r["episodes"]) == episodes or (fixed and int(r["episodes"]) == 1)
+
+    return {(r["scenario"], r["role"]): r for r in classical if counts(r)}
 
 
 def interval_text(values: list[float]) -> tuple[str, str]:
@@ -237,7 +244,7 @@ def track_section(track: Track, rows: list[dict], classical: list[dict], curves:
         f"{track.summary[0].upper() + track.summary[1:]}. Training id `{track.train_id}` (registered formulation "
         f"`{registered_formulation(track.train_id) or 'the env defaults'}`), {track.timesteps} env steps per cell "
         f"for every algorithm; evaluation ids {', '.join(f'`{t}`' for t in track.eval_ids)}; classical rows on "
-        f"{n_ep} episodes per scenario.",
+        f"{n_ep} episodes per scenario (the paper's fixed Examples once: their episodes are all the same).",
         "",
     ]
     lines += ["**IQM of RMSE / PD over training seeds** (seeds in brackets; lower is better; 1 = PD):", ""]
