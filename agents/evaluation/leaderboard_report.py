@@ -161,7 +161,8 @@ def headroom_table(track: Track, rows: list[dict[str, str]], bars: dict[tuple[st
         one, oracle = bars.get((scen, "one tuning")), bars.get((scen, "oracle"))
         if not cand or one is None or oracle is None:
             continue
-        best, label = min(cand)
+        best = min(m for m, _ in cand)
+        label = ", ".join(sorted(name for m, name in cand if f"{m:.3f}" == f"{best:.3f}"))  # ties as printed
         o, q = float(one["rmse_vs_pd"]), float(oracle["rmse_vs_pd"])
         out.append(f"| {task} | {label} ({best:.3f}) | {o:.3f} | {q:.3f} | {best / o:.3f} | {best / q:.3f} |")
     return out
@@ -305,13 +306,21 @@ def classical_bars(classical: list[dict[str, str]]) -> dict[tuple[str, str], dic
 
 
 def summary(results: Path) -> str:
-    """Every track's headline table (IQM of RMSE / PD per task, beside the classical rows): the README's."""
+    """Every track's headline table (IQM of RMSE / PD per task, beside the classical rows) and its leader per
+    task against the one-tuning controller and the oracle: the README's."""
     rows = read_csv(results)
     bars = classical_bars(read_csv(Path(results).parent / CLASSICAL_CSV.name))
     lines = []
     for track in TRACKS.values():
         lines += [f"**{track.name.capitalize()} track** (train on `{track.train_id}`):", ""]
         lines += headline_table(track, rows, bars) + [""]
+        if any(r["track"] == track.name for r in rows):
+            lines += [
+                "The leader per task (best / one tuning below 1: the leader beats the one-tuning controller; "
+                "best / oracle above 1: the headroom left to the oracle):",
+                "",
+            ]
+            lines += headroom_table(track, rows, bars) + [""]
     return "\n".join(lines)
 
 
