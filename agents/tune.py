@@ -23,6 +23,10 @@ worker starts a trial after the grace period.
 ``--trials`` is the total of finished (complete or pruned) trials of the study over all workers. Give
 each worker its own ``--sampler-seed`` so that their first random samples differ.
 
+``--search algorithm`` samples only the algorithm's settings and the network and keeps the env id's
+formulation, as a leaderboard track needs (``--config configs/leaderboard/ALGO.yaml --env CPRD-Raw-Mix-v1``);
+the default, ``all``, also samples the formulation (action mode, agent period, observation set).
+
 ``--out`` gets the best trial's full configuration as ``default:``, with the training budget of the config it
 tuned (its ``n_timesteps``, ``eval_freq`` and ``learning_starts``, not the trials' ``--timesteps``), and the id it
 was tuned on as ``env:``: ``python train.py --algo ALGO --config best.yaml`` trains that for real.
@@ -81,31 +85,38 @@ def off_policy_space(trial) -> dict[str, Any]:
     }
 
 
-def net_and_env_space(trial) -> dict[str, Any]:
-    """The network size and the env formulation (suggested last)."""
-    return {
-        "policy_kwargs.net_arch": NET_ARCHS[trial.suggest_categorical("net_arch", sorted(NET_ARCHS))],
-        **env_space(trial),
-    }
+def net_and_env_space(trial, formulation: bool = True) -> dict[str, Any]:
+    """The network size and, with ``formulation``, the env formulation (suggested last)."""
+    net = {"policy_kwargs.net_arch": NET_ARCHS[trial.suggest_categorical("net_arch", sorted(NET_ARCHS))]}
+    return {**net, **env_space(trial)} if formulation else net
 
 
-def sac_space(trial) -> dict[str, Any]:
+def sac_space(trial, formulation: bool = True) -> dict[str, Any]:
     return {
         **off_policy_space(trial),
         "initial_log_std": trial.suggest_float("initial_log_std", -4.0, -1.0),
-        **net_and_env_space(trial),
+        **net_and_env_space(trial, formulation),
     }
 
 
-def td3_space(trial) -> dict[str, Any]:
+def tqc_space(trial, formulation: bool = True) -> dict[str, Any]:
+    return {
+        **off_policy_space(trial),
+        "initial_log_std": trial.suggest_float("initial_log_std", -4.0, -1.0),
+        "top_quantiles_to_drop_per_net": trial.suggest_categorical("top_quantiles_to_drop_per_net", [0, 2, 5]),
+        **net_and_env_space(trial, formulation),
+    }
+
+
+def td3_space(trial, formulation: bool = True) -> dict[str, Any]:
     return {
         **off_policy_space(trial),
         "action_noise": {"type": "normal", "sigma": trial.suggest_float("noise_sigma", 0.005, 0.1, log=True)},
-        **net_and_env_space(trial),
+        **net_and_env_space(trial, formulation),
     }
 
 
-def ppo_space(trial) -> dict[str, Any]:
+def ppo_space(trial, formulation: bool = True) -> dict[str, Any]:
     return {
         "learning_rate": trial.suggest_float("learning_rate", 5e-5, 1e-3, log=True),
         "n_steps": trial.suggest_categorical("n_steps", [64, 128, 256]),
@@ -115,13 +126,15 @@ def ppo_space(trial) -> dict[str, Any]:
         "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
         "clip_range": trial.suggest_categorical("clip_range", [0.1, 0.2, 0.3]),
         "policy_kwargs.log_std_init": trial.suggest_float("log_std_init", -3.0, -0.5),
-        **net_and_env_space(trial),
+        **net_and_env_space(trial, formulation),
     }
 
 
-# Per algorithm: trial -> {dotted config key: value}. Keys with a dot go into nested mappings
-# (``env_kwargs.action_mode`` -> ``env_kwargs: {action_mode: ...}``).
-SEARCH_SPACES = {"sac": sac_space, "td3": td3_space, "ppo": ppo_space}
+# Per algorithm: (trial, formulation) -> {dotted config key: value}. Keys with a dot go into nested mappings
+# (``env_kwargs.action_mode`` -> ``env_kwargs: {action_mode: ...}``). Without ``formulation`` only the
+# algorithm's settings and the network are searched: the env id's formulation stays (a leaderboard track's).
+SEARCH_SPACES = {"sac": sac_space, "td3": td3_space, "tqc": tqc_space, "ppo": ppo_space}
+SEARCHES = ("all", "algorithm")
 
 
 def apply(config: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
@@ -135,8 +148,8 @@ def apply(config: dict[str, Any], values: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def trial_config(trial, base: dict[str, Any], algo: str, timesteps: int | None) -> dict[str, Any]:
-    config = apply(base, SEARCH_SPACES[algo](trial))
+def trial_config(trial, base: dict[str, Any], algo: str, timesteps: int | None, search: str = "all") -> dict[str, Any]:
+    config = apply(base, SEARCH_SPACES[algo](trial, formulation=search == "all"))
     if timesteps is not None:
         config["n_timesteps"] = timesteps
         config["eval_freq"] = min(int(config.get("eval_freq", 10_000)), timesteps)
@@ -245,6 +258,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--env", default="CPRD-v0", help="training env id (default CPRD-v0)")
     p.add_argument("--trials", type=int, required=True, help="finished trials of the study over all workers")
     p.add_argument("--timesteps", type=int, default=None, help="env steps per trial (default: the config's)")
+    p.add_argument("--search", choices=SEARCHES, default="all",
+                   help="all: the algorithm, the network and the env formulation (default); algorithm: the env id's "
+                        "formulation kept, as a leaderboard track needs")  # fmt: skip
     most = EVAL_SEED0 - TUNE_SEED0  # the tuning seeds stop short of the benchmark's
     p.add_argument(
         "--episodes", type=int_in(1, most), default=5, help=f"tuning episodes per evaluation, <= {most} (default 5)"
@@ -296,6 +312,8 @@ def load_tune_study(storage, args: argparse.Namespace, base: dict[str, Any]):
 
     identity = {"algo": args.algo, "env": args.env, "timesteps": args.timesteps, "seed": args.seed,
                 "episodes": args.episodes, "base": base}  # fmt: skip
+    if args.search != "all":  # (a study of the whole space keeps the identity it had before --search existed)
+        identity["search"] = args.search
     sampler = optuna.samplers.TPESampler(seed=args.sampler_seed)
     pruner = optuna.pruners.MedianPruner(n_startup_trials=3, n_warmup_steps=0)
     study = optuna.create_study(
@@ -380,7 +398,7 @@ def tune(args: argparse.Namespace, study, base: dict[str, Any]) -> int:
 
     def objective(trial: optuna.Trial) -> float:
         current.append(trial.number)
-        config = trial_config(trial, base, args.algo, args.timesteps)
+        config = trial_config(trial, base, args.algo, args.timesteps, args.search)
         trial.set_user_attr("config", config)
         return train_trial(trial, config, args.algo, args.env, args.seed, evaluate, args.evaluations)
 

@@ -394,6 +394,33 @@ def test_tune_on_the_training_mixture(tmp_path, capsys):
     assert trial.state.name == "COMPLETE" and trial.user_attrs["config"]["n_envs"] == 3 and trial.value > 0
 
 
+@pytest.mark.parametrize("algo", ["sac", "td3", "tqc", "ppo"])
+def test_tune_for_a_leaderboard_track_keeps_the_formulation_of_the_track(algo):
+    """``--search algorithm`` samples the algorithm and the network only; ``all`` adds the formulation."""
+    import optuna
+    import yaml
+
+    from agents import tune
+
+    base = yaml.safe_load((ROOT / "configs" / "leaderboard" / f"{algo}.yaml").read_text())["default"]
+    for search, has_env in (("algorithm", False), ("all", True)):
+        trial = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0)).ask()
+        config = tune.trial_config(trial, base, algo, 1000, search)
+        assert ("env_kwargs" in config) == has_env, search
+        assert config["n_timesteps"] == 1000 and "net_arch" in config["policy_kwargs"]
+        assert not any(k.startswith(("action_mode", "agent_period", "observe")) for k in trial.params) or has_env
+
+
+def test_tune_search_refuses_an_unknown_value_in_one_line(capsys):
+    from agents import tune
+
+    with pytest.raises(SystemExit) as exc:
+        tune.parse_args(["--study", "s", "--algo", "ppo", "--trials", "1", "--out", "b.yaml", "--search", "env"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--search" in err and "'algorithm'" in err
+
+
 def test_tune_callback_stops_a_pruned_trial():
     import optuna
 
