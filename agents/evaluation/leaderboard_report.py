@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from agents.evaluation.tracks import (
+    ALGOS,
     CLASSICAL_CSV,
     CLASSICAL_ROLES,
     CURVES_CSV,
@@ -31,6 +32,15 @@ from agents.evaluation.tracks import (
 )
 
 DIGEST_LINE = "Generated from `results.csv` sha256 "
+HEADLINE_LEGEND = (
+    'seeds in brackets; lower is better; 1 = PD; "failed F/N": F of the N evaluation episodes '
+    "ended early, and their RMSE covers only the steps they ran"
+)
+LEADER_LEGEND = (
+    "the best algorithm is the lowest IQM among the rows with no failed episode on the task; best / one "
+    "tuning below 1: it beats the one-tuning controller; best / oracle above 1: the headroom left to the "
+    "oracle"
+)
 SUMMARY_BEGIN = "<!-- leaderboard summary: written by python -m agents.leaderboard report -->"
 SUMMARY_END = "<!-- end of the leaderboard summary -->"
 
@@ -66,6 +76,30 @@ def point_estimates(rows: list[dict[str, str]], track: Track) -> dict[tuple[str,
             x = [float(r["rmse_vs_pd"]) for r in by_seed.values()]
             out[label, task] = (len(x), float(np.median(x)), iqm(x))
     return out
+
+
+def protocol_cells(rows: list[dict[str, str]], track: Track) -> set[tuple[str, int]]:
+    """The (algo, seed) cells of ``track`` run by the leaderboard on its protocol, with a row for every task."""
+    tasks: dict[tuple[str, int], set[str]] = {}
+    for r in rows:
+        if r["track"] == track.name and r["source"] == "leaderboard run" and group_label(r, track) == r["algo"]:
+            tasks.setdefault((r["algo"], int(r["seed"])), set()).add(r["task"])
+    return {cell for cell, got in tasks.items() if got >= set(track.eval_ids)}
+
+
+def failed_episodes(rows: list[dict[str, str]], track: Track) -> dict[tuple[str, str], tuple[int, int]]:
+    """Per (label, task): failed and evaluated episodes over the seeds."""
+    out = {}
+    for label, tasks in groups_of(rows, track).items():
+        for task, by_seed in tasks.items():
+            sel = by_seed.values()
+            out[label, task] = (sum(int(r["failures"]) for r in sel), sum(int(r["episodes"]) for r in sel))
+    return out
+
+
+def failure_note(failed: int, episodes: int) -> str:
+    """`` failed F/N`` after a score whose episodes did not all run to the end ('' when none failed)."""
+    return f" failed {failed}/{episodes}" if failed else ""
 
 
 def classical_scores(classical: list[dict[str, str]], episodes: int) -> dict[tuple[str, str], dict]:
@@ -124,14 +158,14 @@ def headline_table(track: Track, rows: list[dict[str, str]], bars: dict[tuple[st
     from agents.evaluation.report import task_statistics
     from cprd_gym.task.formulation import benchmark_scenario
 
-    est = point_estimates(rows, track)
+    est, failed = point_estimates(rows, track), failed_episodes(rows, track)
     head = "| row | " + " | ".join(track.eval_ids) + " | all tasks: IQM [95 % CI] |"
     out = [head, "|---" * (len(track.eval_ids) + 2) + "|"]
     for label, tasks in groups_of(rows, track).items():
         cells = []
         for task in track.eval_ids:
             n, _, m = est.get((label, task), (0, math.nan, math.nan))
-            cells.append(f"{m:.3f} ({n})" if n else "-")
+            cells.append(f"{m:.3f} ({n}){failure_note(*failed[label, task])}" if n else "-")
         seeds = sorted(set.intersection(*(set(tasks.get(t, {})) for t in track.eval_ids)))
         overall = "-"
         if seeds:
@@ -141,7 +175,8 @@ def headline_table(track: Track, rows: list[dict[str, str]], bars: dict[tuple[st
     for role in CLASSICAL_ROLES:
         cells = [bars.get((benchmark_scenario(t), role)) for t in track.eval_ids]
         if any(cells):
-            text = [f"{float(b['rmse_vs_pd']):.3f}" if b else "- (no sweep)" for b in cells]
+            text = [f"{float(b['rmse_vs_pd']):.3f}{failure_note(int(b['failures']), int(b['episodes']))}" if b
+                    else "- (no sweep)" for b in cells]  # fmt: skip
             names = sorted({b["controller"] for b in cells if b})
             overall = f"{iqm([float(b['rmse_vs_pd']) for b in cells]):.3f}" if all(cells) else "-"
             out.append(f"| *{role}* ({', '.join(names)}) | " + " | ".join(text) + f" | {overall} |")
@@ -152,12 +187,12 @@ def headroom_table(track: Track, rows: list[dict[str, str]], bars: dict[tuple[st
     """Per task: the best algorithm by IQM, its ratio to the one-tuning controller and to the oracle."""
     from cprd_gym.task.formulation import benchmark_scenario
 
-    est = point_estimates(rows, track)
+    est, failed = point_estimates(rows, track), failed_episodes(rows, track)
     out = ["| task | best algorithm (IQM RMSE / PD) | one tuning | oracle | best / one tuning | best / oracle "
            "(headroom) |", "|---|---|---|---|---|---|"]  # fmt: skip
     for task in track.eval_ids:
         scen = benchmark_scenario(task)
-        cand = [(m, label) for (label, t), (_, _, m) in est.items() if t == task]
+        cand = [(m, label) for (label, t), (_, _, m) in est.items() if t == task and not failed[label, t][0]]
         one, oracle = bars.get((scen, "one tuning")), bars.get((scen, "oracle"))
         if not cand or one is None or oracle is None:
             continue
@@ -248,14 +283,13 @@ def track_section(track: Track, rows: list[dict], classical: list[dict], curves:
         f"{n_ep} episodes per scenario (the paper's fixed Examples once: their episodes are all the same).",
         "",
     ]
-    lines += ["**IQM of RMSE / PD over training seeds** (seeds in brackets; lower is better; 1 = PD):", ""]
+    lines += [f"**IQM of RMSE / PD over training seeds** ({HEADLINE_LEGEND}):", ""]
     lines += headline_table(track, rows, bars) + [""]
     if not any(r["track"] == track.name for r in rows):
         return lines + ["No cell of this track is in `results.csv` yet.", ""]
     lines += ["**Per task**: median and IQM over seeds with 95 % stratified-bootstrap intervals (rliable); the "
               "classical rows (in italics) are single deterministic controllers on the same episodes.", ""]  # fmt: skip
-    lines += task_table(track, rows, bars) + ["", "**Headroom to the per-scenario oracle** (best / oracle > 1: the "
-                                              "oracle is better by that factor):", ""]  # fmt: skip
+    lines += task_table(track, rows, bars) + ["", f"**Headroom to the per-scenario oracle** ({LEADER_LEGEND}):", ""]
     lines += headroom_table(track, rows, bars) + ["", "**Probability of improvement** (rliable, over tasks):", ""]
     lines += improvement_table(track, rows, bars) + ["", "**Wall time** (training with its periodic evaluations; "
                                                      "then the evaluation):", ""]  # fmt: skip
@@ -310,16 +344,15 @@ def summary(results: Path) -> str:
     task against the one-tuning controller and the oracle: the README's."""
     rows = read_csv(results)
     bars = classical_bars(read_csv(Path(results).parent / CLASSICAL_CSV.name))
-    lines = []
+    done = {t.name: len(protocol_cells(rows, t)) for t in TRACKS.values()}
+    lines = [f"Protocol cells in the table: {sum(done.values())} of {len(TRACKS) * len(ALGOS) * len(SEEDS)} "
+             f"({', '.join(f'{name} {n}' for name, n in done.items())}); scores are IQMs over training seeds "
+             f"({HEADLINE_LEGEND}).", ""]  # fmt: skip
     for track in TRACKS.values():
         lines += [f"**{track.name.capitalize()} track** (train on `{track.train_id}`):", ""]
         lines += headline_table(track, rows, bars) + [""]
         if any(r["track"] == track.name for r in rows):
-            lines += [
-                "The leader per task (best / one tuning below 1: the leader beats the one-tuning controller; "
-                "best / oracle above 1: the headroom left to the oracle):",
-                "",
-            ]
+            lines += [f"The leader per task ({LEADER_LEGEND}):", ""]
             lines += headroom_table(track, rows, bars) + [""]
     return "\n".join(lines)
 
@@ -355,6 +388,7 @@ def table_numbers(rows: list[dict[str, Any]]) -> dict[str, str]:
     """Per track, label and task: the headline IQM text the report prints (for the consistency test)."""
     out = {}
     for track in TRACKS.values():
+        failed = failed_episodes(rows, track)
         for (label, task), (n, _, m) in point_estimates(rows, track).items():
-            out[f"{track.name}|{label}|{task}"] = f"{m:.3f} ({n})"
+            out[f"{track.name}|{label}|{task}"] = f"{m:.3f} ({n}){failure_note(*failed[label, task])}"
     return out
