@@ -87,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--scenario", action="append", default=None, help=f"subset of {list(SCENARIO_IDS)}")
     parser.add_argument("--out", type=Path, default=Path("out/benchmark"), help="output folder")
-    parser.add_argument("--no-plots", action="store_true")
+    parser.add_argument("--no-plots", action="store_true", help="write the tables only, no figures")
     parser.add_argument(
         "--validation",
         action="store_true",

@@ -112,7 +112,10 @@ def markdown(table: list[dict[str, Any]]) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description="Sweep the integral gains of the classical ladder on training seeds.")
+    parser = argparse.ArgumentParser(
+        prog="python -m agents.classical",
+        description="Sweep the integral gains of the classical ladder on training seeds.",
+    )
     parser.add_argument("--episodes", type=int, default=5, help="training-seed episodes per scenario and gain (>= 1)")
     parser.add_argument("--out", type=Path, default=GAINS_FILE, help="YAML file the benchmark reads")
     parser.add_argument(

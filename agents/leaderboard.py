@@ -697,13 +697,13 @@ def status(url: str, results: Path = RESULTS_CSV) -> int:
     from agents.study import open_storage
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    storage = open_storage(url)
+    storage = open_storage(url) if storage_present(url) else None  # a missing SQLite file is not made
     done = total = 0
     for track in TRACKS.values():
         recorded = recorded_cells(results, track, track.timesteps, EPISODES)
         for algo in ALGOS:
             for seed in SEEDS:
-                state = cell_state(storage, track, algo, seed)
+                state = cell_state(storage, track, algo, seed) if storage is not None else "-"
                 if (algo, seed) in recorded and not state.startswith("done"):
                     state = f"done (in {results.name})"
                 done += state.startswith("done")

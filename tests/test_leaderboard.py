@@ -212,6 +212,7 @@ def test_status_counts_the_cells_of_the_committed_table_on_a_fresh_storage(tmp_p
     out = capsys.readouterr().out
     assert "structured sac  seed 0: done (in results.csv)" in out and "structured sac  seed 1: -" in out
     assert out.rstrip().endswith("1/40 protocol cells done")
+    assert not (tmp_path / "fresh.db").exists()  # a missing SQLite storage is not made by a look at it
 
 
 def protocol_rows(rows: list[dict]) -> list[dict]:

@@ -275,8 +275,16 @@ def plot_sensitivity(out: Path, results: dict[str, list[dict]]) -> Path:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description="Workspace and sensitivity analysis of the CPR-D model.")
-    parser.add_argument("--out", type=Path, default=Path("out/analysis"))
+    parser = argparse.ArgumentParser(
+        prog="python -m cprd_gym.experiments.analysis",
+        description="Workspace and sensitivity analysis of the CPR-D model.",
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("out/analysis"),
+        help="folder for the maps and analysis.md (default out/analysis)",
+    )
     parser.add_argument(
         "--resolution",
         type=int_in(3, 400),

@@ -150,7 +150,7 @@ TARGETS = {"kernel, 1 system": ("<=", 1.3), "kernel, batch of 64": ("<=", 1.1), 
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m cprd_gym.bench", description=__doc__.splitlines()[0])
     parser.add_argument("--substeps", type=int, default=2_000_000, help="substeps timed per measurement")
     parser.add_argument("--repeats", type=int, default=5, help="rounds per figure; the best one counts")
     parser.add_argument("--no-env", action="store_true", help="skip the Gymnasium env measurements")

@@ -177,7 +177,9 @@ def make_figures(out: Path, logs: dict[int, dict[str, np.ndarray]], params: CPRD
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description="Reproduce the paper's Examples 1 and 2.")
+    parser = argparse.ArgumentParser(
+        prog="python -m cprd_gym.paper", description="Reproduce the paper's Examples 1 and 2."
+    )
     parser.add_argument("--out", type=Path, default=Path("out/paper"), help="folder for PNGs and examples.md")
     parser.add_argument(
         "--log-every",
