@@ -369,7 +369,9 @@ class ResidualLoop:
         elif spec.action_mode in ("setpoint", "voltage"):
             new = self.residual + spec.alpha * (a - self.residual)
         else:
-            raise ValueError(f"action mode must be integral, cartesian, setpoint or voltage, got {spec.action_mode!r}")
+            raise ValueError(
+                f"action mode must be integral, cartesian, setpoint or voltage, got {spec.action_mode!r}"
+            )
         self.residual = new
         self._update_ramp(jacobian)
         return new

@@ -57,20 +57,10 @@ class Case:
 CASES = (
     Case("5 cm pull, soft rope, undamped", SOFT.replace(rope_damping=0.0), POSES["centre"], PULL),
     Case("5 cm pull, soft rope, tau = 20 ms", SOFT.replace(rope_damping=0.02), POSES["centre"], PULL),
-    Case(
-        "5 cm pull, default rope (slackens), undamped",
-        ELASTIC.replace(rope_damping=0.0),
-        POSES["centre"],
-        PULL,
-        slack="rope",
-    ),
-    Case(
-        "throw 1.5 m/s up, default rope, undamped",
-        ELASTIC.replace(rope_damping=0.0),
-        POSES["centre"],
-        velocity=THROW,
-        slack="rope",
-    ),
+    Case("5 cm pull, default rope (slackens), undamped", ELASTIC.replace(rope_damping=0.0), POSES["centre"], PULL,
+         slack="rope"),
+    Case("throw 1.5 m/s up, default rope, undamped", ELASTIC.replace(rope_damping=0.0), POSES["centre"],
+         velocity=THROW, slack="rope"),
     Case("throw 1.5 m/s up, default rope, tau = 2 ms", ELASTIC, POSES["centre"], velocity=THROW, slack="rope"),
 )
 
@@ -132,11 +122,7 @@ def modal_frequencies(
 
 
 def release(
-    case: Case,
-    dt: float = 1e-4,
-    mj_dt: float | None = None,
-    integrator: str = "rk4",
-    duration: float = 2.0,
+    case: Case, dt: float = 1e-4, mj_dt: float | None = None, integrator: str = "rk4", duration: float = 2.0,
     log_every: int = 1,
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
     """(project log, MuJoCo log) of a released carrier, winches holding the rest lengths of ``case.pose``,
@@ -196,10 +182,8 @@ def trajectory_error(case: Case, project: dict[str, np.ndarray], mujoco: dict[st
 
 
 def _statics_table(out: io.StringIO) -> None:
-    out.write(
-        "| pose | p (m) | project T k, h, m, n (N) | MuJoCo T (N) | max abs(dp) (m) | max abs(dT) (N) | "
-        "rope variant: rest p (m) |\n|---|---|---|---|---|---|---|\n"
-    )
+    out.write("| pose | p (m) | project T k, h, m, n (N) | MuJoCo T (N) | max abs(dp) (m) | max abs(dT) (N) | "
+              "rope variant: rest p (m) |\n|---|---|---|---|---|---|---|\n")
     for name, pose in POSES.items():
         taut = statics(ELASTIC, pose)
         rope = statics(ELASTIC, pose, "rope")
@@ -212,10 +196,8 @@ def _statics_table(out: io.StringIO) -> None:
 
 
 def _modes_table(out: io.StringIO) -> None:
-    out.write(
-        "\n| pose | linearisation (Hz) | project response (Hz) | MuJoCo linearisation (Hz) | "
-        "MuJoCo response (Hz) | max rel. difference |\n|---|---|---|---|---|---|\n"
-    )
+    out.write("\n| pose | linearisation (Hz) | project response (Hz) | MuJoCo linearisation (Hz) | "
+              "MuJoCo response (Hz) | max rel. difference |\n|---|---|---|---|---|---|\n")
     for name, pose in POSES.items():
         f = modal_frequencies(ELASTIC, pose)
         spread = max(np.max(np.abs(f[k] / f["linear"] - 1.0)) for k in ("kernel", "mujoco_linear", "mujoco"))
@@ -224,11 +206,9 @@ def _modes_table(out: io.StringIO) -> None:
 
 
 def _release_table(out: io.StringIO) -> None:
-    out.write(
-        "\n| case | MuJoCo slack | max abs(dp) / excursion, MuJoCo RK4 | same, MuJoCo Euler | "
-        "time of first 1 mm difference (s) | segments slack (% of time) | "
-        "project's equations with MuJoCo's dead band vs MuJoCo Euler |\n|---|---|---|---|---|---|---|\n"
-    )
+    out.write("\n| case | MuJoCo slack | max abs(dp) / excursion, MuJoCo RK4 | same, MuJoCo Euler | "
+              "time of first 1 mm difference (s) | segments slack (% of time) | "
+              "project's equations with MuJoCo's dead band vs MuJoCo Euler |\n|---|---|---|---|---|---|---|\n")
     for case in CASES:
         project, rk4 = release(case)
         _, euler = release(case, integrator="euler")
@@ -236,10 +216,8 @@ def _release_table(out: io.StringIO) -> None:
         first = f"{project['t'][np.argmax(d > 1e-3)]:.3f}" if np.any(d > 1e-3) else "never"
         slack = 100 * np.mean(np.any(project["tensions"] == 0.0, axis=1))
         isolated = f"{trajectory_error(case, dead_band_reference(case), euler):.1e}" if case.slack == "rope" else "-"
-        out.write(
-            f"| {case.name} | {case.slack} | {trajectory_error(case, project, rk4):.1e} | "
-            f"{trajectory_error(case, project, euler):.1e} | {first} | {slack:.0f} | {isolated} |\n"
-        )
+        out.write(f"| {case.name} | {case.slack} | {trajectory_error(case, project, rk4):.1e} | "
+                  f"{trajectory_error(case, project, euler):.1e} | {first} | {slack:.0f} | {isolated} |\n")
 
 
 CONVERGENCE_DTS = (4e-4, 2e-4, 1e-4, 5e-5, 2.5e-5)
@@ -266,31 +244,14 @@ def plot_release(path: Path) -> None:
     fig, axes = plt.subplots(2, 1, figsize=(9, 7), sharex=True)
     for ax, case, comp, label in ((axes[0], CASES[1], 0, "x - x_rest (mm)"), (axes[1], CASES[3], 2, "z - z_rest (mm)")):
         project, mj = release(case, log_every=10)
-        ax.plot(
-            project["t"],
-            1e3 * (project["p"][:, comp] - case.pose[comp]),
-            lw=2.5,
-            color="#9ecae1",
-            label="cprd-gym kernel (semi-implicit Euler, h = 0.1 ms)",
-        )
-        ax.plot(
-            mj["t"],
-            1e3 * (mj["p"][:, comp] - case.pose[comp]),
-            lw=1.0,
-            ls="--",
-            color="#d62728",
-            label=f"MuJoCo (RK4, h = 0.1 ms, slack = {case.slack})",
-        )
+        ax.plot(project["t"], 1e3 * (project["p"][:, comp] - case.pose[comp]), lw=2.5, color="#9ecae1",
+                label="cprd-gym kernel (semi-implicit Euler, h = 0.1 ms)")
+        ax.plot(mj["t"], 1e3 * (mj["p"][:, comp] - case.pose[comp]), lw=1.0, ls="--", color="#d62728",
+                label=f"MuJoCo (RK4, h = 0.1 ms, slack = {case.slack})")
         if case.slack == "rope":
             ref = dead_band_reference(case)
-            ax.plot(
-                ref["t"][::10],
-                1e3 * (ref["p"][::10, comp] - case.pose[comp]),
-                lw=1.0,
-                ls=":",
-                color="k",
-                label="cprd-gym geometry with MuJoCo's cable (per-rope) slack law",
-            )
+            ax.plot(ref["t"][::10], 1e3 * (ref["p"][::10, comp] - case.pose[comp]), lw=1.0, ls=":", color="k",
+                    label="cprd-gym geometry with MuJoCo's cable (per-rope) slack law")
         ax.set_ylabel(label)
         ax.set_title(case.name, fontsize=10)
         ax.grid(alpha=0.3)
