@@ -312,7 +312,7 @@ def load_tune_study(storage, args: argparse.Namespace, base: dict[str, Any]):
 
     identity = {"algo": args.algo, "env": args.env, "timesteps": args.timesteps, "seed": args.seed,
                 "episodes": args.episodes, "base": base}  # fmt: skip
-    if args.search != "all":  # (a study of the whole space keeps the identity it had before --search existed)
+    if args.search != "all":  # a stored study without "search" searched the whole space
         identity["search"] = args.search
     sampler = optuna.samplers.TPESampler(seed=args.sampler_seed)
     pruner = optuna.pruners.MedianPruner(n_startup_trials=3, n_warmup_steps=0)
