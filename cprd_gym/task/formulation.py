@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from cprd_gym.task.config import TaskConfig
+
 DEFAULT_FORMULATION: dict[str, Any] = {
     "action_mode": "integral",
     "observe": "errors_context",
@@ -39,9 +41,9 @@ TASK_IDS: dict[str, str] = {
 }
 
 
-# The scenario ids' own formulation: the env's defaults (stated here for the mixture's episode length).
+# The scenario ids' own formulation: the env's defaults, so its agent period is TaskConfig's default.
 RAW_FORMULATION: dict[str, Any] = {}
-RAW_AGENT_PERIOD = 0.01
+RAW_AGENT_PERIOD: float = TaskConfig.agent_period
 
 MIXTURES: dict[str, tuple[str, ...]] = {
     "CPRD-Mix-v1": ("CPRD-v0", "CPRD-Saturating-v0", "CPRD-Elastic-v1"),
