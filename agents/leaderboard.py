@@ -54,6 +54,7 @@ from agents.evaluation.tracks import (  # noqa: F401 - re-exported: the command'
     SEEDS,
     TRACKS,
     Track,
+    complete_cells,
     read_csv,
     seed0,
     write_csv,
@@ -293,15 +294,9 @@ def open_cell(storage, track: Track, algo: str, seed: int, timesteps: int, episo
 
 
 def recorded_cells(results: Path, track: Track, timesteps: int, episodes: int) -> set[tuple[str, int]]:
-    """The (algo, seed) cells of ``track`` whose rows for every evaluation id are in the results table (a fresh
-    storage on another machine then runs only the cells the table lacks)."""
-    tasks: dict[tuple[str, int], set[str]] = {}
-    for r in read_csv(results):
-        if (r["track"], r["source"], r["timesteps"], r["episodes"], r["seed0"]) == (
-            track.name, "leaderboard run", str(timesteps), str(episodes), str(seed0())
-        ):  # fmt: skip
-            tasks.setdefault((r["algo"], int(r["seed"])), set()).add(r["task"])
-    return {cell for cell, got in tasks.items() if got >= set(track.eval_ids)}
+    """The cells of ``track`` complete in the results table (a fresh storage on another machine then runs only
+    the cells the table lacks)."""
+    return complete_cells(read_csv(results), track, timesteps, episodes)
 
 
 def run_cells(args: argparse.Namespace) -> int:
@@ -650,16 +645,14 @@ def main(argv: list[str] | None = None) -> int:
             return submit(args)
         if args.command == "status":
             return status(args.storage, args.results)
-        from agents.evaluation.leaderboard_report import write_report, write_summary
+        from agents.evaluation.leaderboard_report import write_report
 
         if not args.no_storage and storage_present(args.storage):
             n = export(args.storage, args.results)
             print(f"{args.results}: {n} row(s) added or changed from {args.storage}")
-        write_report(args.results, args.out)
-        print(f"wrote {args.out / 'leaderboard.md'}")
-        if args.out.resolve() == DOCS.resolve():
-            write_summary(args.results, ROOT / "README.md")
-            print("wrote the leaderboard summary of README.md")
+        readme = ROOT / "README.md" if args.out.resolve() == DOCS.resolve() else None
+        write_report(args.results, args.out, readme)
+        print(f"wrote {args.out / 'leaderboard.md'}" + (" and the leaderboard summary of README.md" if readme else ""))
         return 0
     except (LeaderboardError, StudyError) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -27,6 +27,7 @@ from agents.evaluation.tracks import (
     SEEDS,
     TRACKS,
     Track,
+    complete_cells,
     read_csv,
     seed0,
 )
@@ -76,15 +77,6 @@ def point_estimates(rows: list[dict[str, str]], track: Track) -> dict[tuple[str,
             x = [float(r["rmse_vs_pd"]) for r in by_seed.values()]
             out[label, task] = (len(x), float(np.median(x)), iqm(x))
     return out
-
-
-def protocol_cells(rows: list[dict[str, str]], track: Track) -> set[tuple[str, int]]:
-    """The (algo, seed) cells of ``track`` run by the leaderboard on its protocol, with a row for every task."""
-    tasks: dict[tuple[str, int], set[str]] = {}
-    for r in rows:
-        if r["track"] == track.name and r["source"] == "leaderboard run" and group_label(r, track) == r["algo"]:
-            tasks.setdefault((r["algo"], int(r["seed"])), set()).add(r["task"])
-    return {cell for cell, got in tasks.items() if got >= set(track.eval_ids)}
 
 
 def failed_episodes(rows: list[dict[str, str]], track: Track) -> dict[tuple[str, str], tuple[int, int]]:
@@ -268,11 +260,18 @@ def wall_time_lines(track: Track, rows: list[dict[str, str]]) -> list[str]:
     return out
 
 
-def track_section(track: Track, rows: list[dict], classical: list[dict], curves: list[dict], out: Path) -> list[str]:
+def track_tables(rows: list[dict[str, str]], bars: dict[tuple[str, str], dict]) -> dict[str, tuple[list, list]]:
+    """Per track: its headline and headroom tables, made once for leaderboard.md and the README's summary."""
+    return {t.name: (headline_table(t, rows, bars), headroom_table(t, rows, bars)) for t in TRACKS.values()}
+
+
+def track_section(
+    track: Track, rows: list[dict], bars: dict, tables: tuple[list, list], curves: list[dict], out: Path
+) -> list[str]:
     from cprd_gym.envs.registration import registered_formulation
     from cprd_gym.task.formulation import benchmark_scenario
 
-    bars = classical_bars(classical)
+    headline, headroom = tables
     n_ep = next(iter(bars.values()))["episodes"] if bars else "-"
     lines = [
         f"## The {track.name} track",
@@ -284,13 +283,13 @@ def track_section(track: Track, rows: list[dict], classical: list[dict], curves:
         "",
     ]
     lines += [f"**IQM of RMSE / PD over training seeds** ({HEADLINE_LEGEND}):", ""]
-    lines += headline_table(track, rows, bars) + [""]
+    lines += headline + [""]
     if not any(r["track"] == track.name for r in rows):
         return lines + ["No cell of this track is in `results.csv` yet.", ""]
     lines += ["**Per task**: median and IQM over seeds with 95 % stratified-bootstrap intervals (rliable); the "
               "classical rows (in italics) are single deterministic controllers on the same episodes.", ""]  # fmt: skip
     lines += task_table(track, rows, bars) + ["", f"**Headroom to the per-scenario oracle** ({LEADER_LEGEND}):", ""]
-    lines += headroom_table(track, rows, bars) + ["", "**Probability of improvement** (rliable, over tasks):", ""]
+    lines += headroom + ["", "**Probability of improvement** (rliable, over tasks):", ""]
     lines += improvement_table(track, rows, bars) + ["", "**Wall time** (training with its periodic evaluations; "
                                                      "then the evaluation):", ""]  # fmt: skip
     lines += wall_time_lines(track, rows) + [""]
@@ -308,12 +307,14 @@ def track_section(track: Track, rows: list[dict], classical: list[dict], curves:
     return lines
 
 
-def write_report(results: Path, out: Path) -> str:
-    """Regenerate ``leaderboard.md`` and the plots in ``out`` from ``results`` and the CSV files beside it."""
+def write_report(results: Path, out: Path, readme: Path | None = None) -> str:
+    """Regenerate ``leaderboard.md`` and the plots in ``out`` from ``results`` and the CSV files beside it (and
+    the summary block of ``readme``, when given)."""
     from agents.training.persist import atomic_write
 
     rows = read_csv(results)
-    classical = read_csv(Path(results).parent / CLASSICAL_CSV.name)
+    bars = classical_bars(read_csv(Path(results).parent / CLASSICAL_CSV.name))
+    tables = track_tables(rows, bars)
     curves = read_csv(Path(results).parent / CURVES_CSV.name)
     digest = hashlib.sha256(Path(results).read_bytes()).hexdigest() if Path(results).is_file() else "(none)"
     lines = [
@@ -326,9 +327,11 @@ def write_report(results: Path, out: Path) -> str:
         "",
     ]
     for track in TRACKS.values():
-        lines += track_section(track, rows, classical, curves, Path(out))
+        lines += track_section(track, rows, bars, tables[track.name], curves, Path(out))
     text = "\n".join(lines) + "\n"
     atomic_write(Path(out) / "leaderboard.md", text)
+    if readme is not None:
+        write_summary(results, readme, tables)
     return text
 
 
@@ -339,21 +342,24 @@ def classical_bars(classical: list[dict[str, str]]) -> dict[tuple[str, str], dic
     )
 
 
-def summary(results: Path) -> str:
+def summary(results: Path, tables: dict[str, tuple[list, list]] | None = None) -> str:
     """Every track's headline table (IQM of RMSE / PD per task, beside the classical rows) and its leader per
-    task against the one-tuning controller and the oracle: the README's."""
+    task against the one-tuning controller and the oracle: the README's. ``tables``: :func:`track_tables` of
+    ``results``, when already made."""
     rows = read_csv(results)
-    bars = classical_bars(read_csv(Path(results).parent / CLASSICAL_CSV.name))
-    done = {t.name: len(protocol_cells(rows, t)) for t in TRACKS.values()}
+    if tables is None:
+        tables = track_tables(rows, classical_bars(read_csv(Path(results).parent / CLASSICAL_CSV.name)))
+    done = {t.name: len(complete_cells(rows, t, t.timesteps, EPISODES)) for t in TRACKS.values()}
     lines = [f"Protocol cells in the table: {sum(done.values())} of {len(TRACKS) * len(ALGOS) * len(SEEDS)} "
              f"({', '.join(f'{name} {n}' for name, n in done.items())}); scores are IQMs over training seeds "
              f"({HEADLINE_LEGEND}).", ""]  # fmt: skip
     for track in TRACKS.values():
         lines += [f"**{track.name.capitalize()} track** (train on `{track.train_id}`):", ""]
-        lines += headline_table(track, rows, bars) + [""]
+        headline, headroom = tables[track.name]
+        lines += headline + [""]
         if any(r["track"] == track.name for r in rows):
             lines += [f"The leader per task ({LEADER_LEGEND}):", ""]
-            lines += headroom_table(track, rows, bars) + [""]
+            lines += headroom + [""]
     return "\n".join(lines)
 
 
@@ -366,12 +372,12 @@ def replace_summary(text: str, block: str) -> str:
     return head + sep + block + "\n" + sep2 + tail
 
 
-def write_summary(results: Path, readme: Path) -> None:
+def write_summary(results: Path, readme: Path, tables: dict[str, tuple[list, list]] | None = None) -> None:
     """Rewrite the summary block of ``readme`` from ``results`` (atomically; only when it changes)."""
     from agents.training.persist import atomic_write
 
     text = Path(readme).read_text()
-    new = replace_summary(text, summary(results))
+    new = replace_summary(text, summary(results, tables))
     if new != text:
         atomic_write(Path(readme), new)
 

@@ -104,3 +104,15 @@ def write_csv(path: Path, columns: tuple[str, ...], rows: list[dict[str, Any]]) 
     writer.writeheader()
     writer.writerows(rows)
     atomic_write(Path(path), buf.getvalue())
+
+
+def complete_cells(rows: list[dict[str, str]], track: Track, timesteps: int, episodes: int) -> set[tuple[str, int]]:
+    """The (algo, seed) cells of ``track`` run by the leaderboard at ``timesteps`` and ``episodes`` on the test
+    seeds whose rows cover every evaluation id."""
+    tasks: dict[tuple[str, int], set[str]] = {}
+    for r in rows:
+        if (r["track"], r["source"], r["timesteps"], r["episodes"], r["seed0"]) == (
+            track.name, "leaderboard run", str(timesteps), str(episodes), str(seed0())
+        ):  # fmt: skip
+            tasks.setdefault((r["algo"], int(r["seed"])), set()).add(r["task"])
+    return {cell for cell, got in tasks.items() if got >= set(track.eval_ids)}
