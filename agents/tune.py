@@ -8,11 +8,11 @@ callback evaluates it every ``--timesteps / --evaluations`` steps and reports to
 median pruner stops a trial that is worse than the median of earlier trials at the same step.
 
 Objective (minimised): the mean over ``--episodes`` evaluation episodes of the agent's RMSE divided by
-PD's RMSE on the same episode, at the trial's last evaluation (at the end of training, as rl-zoo3 does:
-an early evaluation of a zero-initialised residual equals PD and would hide a configuration that
-diverges). The tuning episodes use seeds ``2_000_000 + i``: disjoint from the benchmark's
-(``3_000_000 + i``), from training (``seed + i``) and from ``train.py``'s evaluation callback
-(``500_000 + seed``), so a tuned configuration is never selected on the episodes it is reported on.
+PD's RMSE on the same episode (a failed episode counts as :data:`FAILED_EPISODE_SCORE`), at the trial's last
+evaluation (at the end of training, as rl-zoo3 does: an early evaluation of a zero-initialised residual equals
+PD and would hide a configuration that diverges). The tuning episodes use seeds ``2_000_000 + i``: disjoint
+from the benchmark's (``3_000_000 + i``), from training (``seed + i``) and from ``train.py``'s evaluation
+callback (``500_000 + seed``), so a tuned configuration is never selected on the episodes it is reported on.
 On a training mixture (``CPRD-Mix-v1``) the agent trains on every member (``n_envs`` >= the number of
 members) and each tuning episode runs on the member that its seed draws.
 
@@ -55,6 +55,7 @@ from cprd_gym.experiments.cli import OneLineParser, check_output, command, int_i
 
 TUNE_SEED0 = 2_000_000
 TUNE_ATTR = "cprd_tune"
+FAILED_EPISODE_SCORE = 100.0  # x PD: above every leaderboard cell whose episodes all finished (the worst is 78x)
 NET_ARCHS = {"64-64": [64, 64], "256-256": [256, 256], "400-300": [400, 300]}
 
 
@@ -116,11 +117,19 @@ def td3_space(trial, formulation: bool = True) -> dict[str, Any]:
     }
 
 
+# On a leaderboard track PPO's rollout (12 systems x n_steps) must divide the track's 150 000 steps, so that
+# PPO sees exactly the budget of the off-policy rows (SB3 stops at the end of a rollout), and the minibatch
+# must divide the rollout.
+TRACK_PPO_STEPS = [125, 250, 500]
+TRACK_PPO_BATCHES = [250, 500, 1500]
+
+
 def ppo_space(trial, formulation: bool = True) -> dict[str, Any]:
+    steps, batches = ([64, 128, 256], [256, 512]) if formulation else (TRACK_PPO_STEPS, TRACK_PPO_BATCHES)
     return {
         "learning_rate": trial.suggest_float("learning_rate", 5e-5, 1e-3, log=True),
-        "n_steps": trial.suggest_categorical("n_steps", [64, 128, 256]),
-        "batch_size": trial.suggest_categorical("batch_size", [256, 512]),
+        "n_steps": trial.suggest_categorical("n_steps", steps),
+        "batch_size": trial.suggest_categorical("batch_size", batches),
         "n_epochs": trial.suggest_categorical("n_epochs", [5, 10]),
         "gamma": trial.suggest_categorical("gamma", [0.95, 0.98, 0.99]),
         "gae_lambda": trial.suggest_categorical("gae_lambda", [0.9, 0.95, 0.98]),
@@ -185,9 +194,15 @@ class TuningEvaluation:
         env = model.get_env()
         if isinstance(env, VecNormalize):
             ctrl.obs_mean, ctrl.obs_var, ctrl.clip_obs = env.obs_rms.mean, env.obs_rms.var, env.clip_obs
-        rmse = [run_episode(self.env_id, ctrl, s)["rmse_mm"] for s in self.seeds]
-        ratios = [a / b for a, b in zip(rmse, self.pd_rmse, strict=True)]
+        episodes = [run_episode(self.env_id, ctrl, s) for s in self.seeds]
+        ratios = [episode_score(e, pd) for e, pd in zip(episodes, self.pd_rmse, strict=True)]
         return float(sum(ratios) / len(ratios))
+
+
+def episode_score(episode: dict[str, Any], pd_rmse_mm: float) -> float:
+    """RMSE / PD of a tuning episode; a failed one scores :data:`FAILED_EPISODE_SCORE`, since its RMSE covers only
+    the steps it ran and would favour a configuration that loses the camera early."""
+    return FAILED_EPISODE_SCORE if episode["failed"] else episode["rmse_mm"] / pd_rmse_mm
 
 
 def report_callback(trial, evaluate, env_kwargs: dict[str, Any], every: int):

@@ -489,3 +489,29 @@ def test_a_tune_worker_stopped_by_sigterm_fails_its_trial_at_once(tmp_path):
     assert proc.returncode == 143 and "Traceback" not in err, err
     (trial,) = optuna.load_study(study_name="t", storage=url).trials
     assert trial.state.name == "FAIL" and not (tmp_path / "best.yaml").exists()
+
+
+def test_tune_for_a_track_samples_ppo_rollouts_that_divide_the_budget_of_the_track():
+    """PPO stops at the end of a rollout: on a track every sampled rollout must end exactly at the budget."""
+    import yaml
+
+    from agents import tune
+    from agents.evaluation.tracks import TRACKS
+
+    systems = yaml.safe_load((ROOT / "configs" / "leaderboard" / "ppo.yaml").read_text())["default"]["n_envs"]
+    for track in TRACKS.values():
+        for steps in tune.TRACK_PPO_STEPS:
+            rollout = systems * steps
+            assert track.timesteps % rollout == 0, (track.name, steps)
+            assert all(rollout % batch == 0 for batch in tune.TRACK_PPO_BATCHES), steps
+
+
+def test_a_failed_tuning_episode_scores_worse_than_any_finished_one():
+    """A failed episode's RMSE covers only the steps it ran: a configuration that loses the camera early must
+    not look good to the search."""
+    from agents import tune
+
+    finished = {"failed": False, "rmse_mm": 30.0}
+    failed_early = {"failed": True, "rmse_mm": 1.0}
+    assert tune.episode_score(finished, 10.0) == 3.0
+    assert tune.episode_score(failed_early, 10.0) == tune.FAILED_EPISODE_SCORE > 3.0
