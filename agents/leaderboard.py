@@ -651,7 +651,7 @@ def main(argv: list[str] | None = None) -> int:
             n = export(args.storage, args.results)
             print(f"{args.results}: {n} row(s) added or changed from {args.storage}")
         readme = ROOT / "README.md" if args.out.resolve() == DOCS.resolve() else None
-        write_report(args.results, args.out, readme)
+        write_report(args.results, args.out, readme, log=lambda line: print(f"[leaderboard report] {line}", flush=True))
         print(f"wrote {args.out / 'leaderboard.md'}" + (" and the leaderboard summary of README.md" if readme else ""))
         return 0
     except (LeaderboardError, StudyError) as exc:

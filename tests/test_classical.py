@@ -105,6 +105,22 @@ def test_seed_statistics_are_rliable_intervals_around_the_median():
     assert report.seed_statistics([0.2, 0.3, 0.9]) == stats  # seeded bootstrap: reproducible
 
 
+def test_the_fast_aggregates_equal_rliables_bit_for_bit():
+    """The report's IQM and probability of improvement replace rliable's scipy calls inside the bootstrap: they
+    must give rliable's values exactly (ties, identical samples, any shape), or the intervals would move."""
+    from rliable import metrics
+
+    from agents.evaluation.leaderboard_report import improvement_probability
+
+    rng = np.random.default_rng(0)
+    for case in range(200):
+        runs_x, runs_y, tasks = (int(v) for v in rng.integers(1, 7, size=3))
+        x = np.round(rng.random((runs_x, tasks)), 1)  # rounded: ties occur
+        y = x.copy() if case % 5 == 0 else np.round(rng.random((runs_y, tasks)), 1)
+        assert report.interquartile_mean(x) == metrics.aggregate_iqm(x)
+        assert improvement_probability(x, y) == pytest.approx(metrics.probability_of_improvement(x, y), abs=1e-15)
+
+
 def test_one_run_per_task_gives_rliables_degenerate_interval_without_resampling():
     import warnings
 
@@ -270,3 +286,12 @@ def test_benchmark_cli_refuses_two_seed_sets_and_too_many_episodes_in_one_line(t
         )  # fmt: skip
         assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1, proc.stderr
         assert message in proc.stderr and not (tmp_path / "b").exists()
+
+
+def test_a_single_episode_row_prints_its_mean_without_an_interval():
+    """A paper Example runs once: its row gives the mean alone, never "± nan"."""
+    blank = {m: [0.0] * 3 if m == "saturation_pct" else 0.0 for m in report.METRICS}
+    episodes = [blank | {"scenario": "s", "controller": name, "seed": 0, "rmse_mm": 2.0, "failed": False}
+                for name in ("PD", "A")]  # fmt: skip
+    table = report.controller_table(report.summarise(episodes, ("s",)), episodes)
+    assert "nan" not in table and "| 2.00 |" in table

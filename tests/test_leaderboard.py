@@ -284,3 +284,14 @@ def test_bad_input_is_one_line_exit_2(args, message, capsys, tmp_path):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and message in err[0]
     assert not (tmp_path / "r.csv").exists()
+
+
+def test_the_performance_profile_reaches_the_worst_score_of_its_rows():
+    """The raw track scores up to tens of PD: its profiles must not be cut at a fixed tau."""
+    import numpy as np
+
+    from agents.evaluation.leaderboard_plots import TAU_RANGE, profile_taus
+
+    assert profile_taus([np.array([[0.1, 0.9]])])[-1] == TAU_RANGE[1]
+    taus = profile_taus([np.array([[0.5, 28.8]]), np.array([78.0])])
+    assert taus[0] == TAU_RANGE[0] and taus[-1] >= 78.0 and len(taus) == 81

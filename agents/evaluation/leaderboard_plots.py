@@ -9,7 +9,14 @@ import numpy as np
 
 from agents.evaluation.tracks import Track
 
-TAUS = np.geomspace(0.005, 2.0, 81)  # RMSE / PD thresholds
+TAU_RANGE = (0.005, 2.0)  # RMSE / PD thresholds, widened to the worst score of the plot
+
+
+def profile_taus(ratios: list[np.ndarray]) -> np.ndarray:
+    """81 thresholds, log-spaced from 0.005 to 2 or, past it, to 1.1 x the worst RMSE / PD, so that every
+    profile reaches 1 inside the plot."""
+    worst = max((float(np.max(r)) for r in ratios if np.size(r)), default=TAU_RANGE[1])
+    return np.geomspace(TAU_RANGE[0], max(TAU_RANGE[1], 1.1 * worst), 81)
 
 
 def _save(fig, path: Path) -> None:
@@ -50,22 +57,23 @@ def profile_plot(track: Track, groups: dict[str, dict[str, dict[int, dict]]], pa
             scores[label] = -np.array([[float(tasks[t][s]["rmse_vs_pd"]) for t in track.eval_ids] for s in seeds])
     if not scores:
         return False
+    taus = profile_taus([-v for v in scores.values()] + [np.asarray(r) for r in (references or {}).values()])
     state = np.random.get_state()
     np.random.seed(0)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", FutureWarning)
-            point, ci = rly.create_performance_profile(scores, -TAUS, reps=2000)
+            point, ci = rly.create_performance_profile(scores, -taus, reps=2000)
     finally:
         np.random.set_state(state)
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 3.8))
     for i, label in enumerate(scores):
-        ax.plot(TAUS, point[label], color=f"C{i}", label=label)
-        ax.fill_between(TAUS, ci[label][0], ci[label][1], color=f"C{i}", alpha=0.2)
+        ax.plot(taus, point[label], color=f"C{i}", label=label)
+        ax.fill_between(taus, ci[label][0], ci[label][1], color=f"C{i}", alpha=0.2)
     for j, (name, ratios) in enumerate((references or {}).items()):
-        frac = [np.mean(np.asarray(ratios) <= t) for t in TAUS]
-        ax.plot(TAUS, frac, color=str(0.2 + 0.25 * j), ls="--", lw=1.0, label=name)
+        frac = [np.mean(np.asarray(ratios) <= t) for t in taus]
+        ax.plot(taus, frac, color=str(0.2 + 0.25 * j), ls="--", lw=1.0, label=name)
     ax.axvline(1.0, color="k", lw=0.8, ls=":")
     ax.set(xscale="log", xlabel="tau (RMSE / PD)", ylabel="fraction of runs with RMSE / PD <= tau",
            title=f"Performance profiles, {track.name} track (seeds x tasks)")  # fmt: skip

@@ -13,6 +13,8 @@ from __future__ import annotations
 import hashlib
 import io
 import math
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -64,9 +66,9 @@ def groups_of(rows: list[dict[str, str]], track: Track) -> dict[str, dict[str, d
 
 def iqm(values: list[float]) -> float:
     """The interquartile mean (rliable's: the mean of the middle 50 %, scipy's trim_mean at 25 %)."""
-    from scipy import stats
+    from agents.evaluation.report import interquartile_mean
 
-    return float(stats.trim_mean(np.asarray(values, dtype=np.float64), 0.25))
+    return interquartile_mean(np.asarray(values, dtype=np.float64))
 
 
 def point_estimates(rows: list[dict[str, str]], track: Track) -> dict[tuple[str, str], tuple[int, float, float]]:
@@ -225,7 +227,6 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> tuple[float, flo
     import warnings
 
     from rliable import library as rly
-    from rliable import metrics
 
     from agents.evaluation.report import BOOTSTRAP_REPS
 
@@ -235,12 +236,21 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray) -> tuple[float, flo
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", FutureWarning)
             point, ci = rly.get_interval_estimates(
-                {"pair": [-x, -y]}, metrics.probability_of_improvement, reps=BOOTSTRAP_REPS,
+                {"pair": [-x, -y]}, improvement_probability, reps=BOOTSTRAP_REPS,
                 random_state=np.random.RandomState(0),
             )  # fmt: skip
     finally:
         np.random.set_state(state)
     return float(np.ravel(point["pair"])[0]), float(np.ravel(ci["pair"])[0]), float(np.ravel(ci["pair"])[1])
+
+
+def improvement_probability(scores_x: np.ndarray, scores_y: np.ndarray) -> float:
+    """rliable's ``metrics.probability_of_improvement`` (runs x tasks; higher is better): per task the
+    Mann-Whitney U of ``x`` over ``y`` divided by the pairs, ties counting one half, averaged over tasks. The same
+    values, computed in one array operation instead of a scipy call per task (the bootstrap calls it 5000
+    times per pair)."""
+    x, y = scores_x[:, None, :], scores_y[None, :, :]
+    return float(np.mean((x > y) + 0.5 * (x == y), axis=(0, 1)).mean())
 
 
 def wall_time_lines(track: Track, rows: list[dict[str, str]]) -> list[str]:
@@ -307,10 +317,14 @@ def track_section(
     return lines
 
 
-def write_report(results: Path, out: Path, readme: Path | None = None) -> str:
+def write_report(
+    results: Path, out: Path, readme: Path | None = None, log: Callable[[str], None] | None = None
+) -> str:
     """Regenerate ``leaderboard.md`` and the plots in ``out`` from ``results`` and the CSV files beside it (and
-    the summary block of ``readme``, when given)."""
+    the summary block of ``readme``, when given); ``log`` gets a line as each track's section is done."""
     from agents.training.persist import atomic_write
+
+    start = time.monotonic()
 
     rows = read_csv(results)
     bars = classical_bars(read_csv(Path(results).parent / CLASSICAL_CSV.name))
@@ -328,6 +342,8 @@ def write_report(results: Path, out: Path, readme: Path | None = None) -> str:
     ]
     for track in TRACKS.values():
         lines += track_section(track, rows, bars, tables[track.name], curves, Path(out))
+        if log is not None:
+            log(f"{track.name} track: tables, intervals and plots done ({time.monotonic() - start:.0f} s)")
     text = "\n".join(lines) + "\n"
     atomic_write(Path(out) / "leaderboard.md", text)
     if readme is not None:

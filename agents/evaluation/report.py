@@ -133,16 +133,24 @@ def task_statistics(scores: list[list[float]]) -> dict[str, float]:
     return interval_statistics(np.asarray(scores, dtype=np.float64), metrics.aggregate_median)
 
 
+def interquartile_mean(scores: np.ndarray) -> float:
+    """rliable's ``aggregate_iqm`` (scipy's ``trim_mean`` of all scores at 25 %), bit for bit: the same partition
+    and mean, without scipy's per-call overhead (a bootstrap calls it 5000 times)."""
+    flat = np.asarray(scores, dtype=np.float64).ravel()
+    cut = int(0.25 * flat.shape[0])
+    upper = flat.shape[0] - cut
+    return float(np.mean(np.partition(flat, (cut, upper - 1))[cut:upper]))
+
+
 def interval_statistics(matrix: np.ndarray, median) -> dict[str, float]:
     """``median(matrix)`` and the IQM of ``matrix`` (runs x tasks), with rliable's 95 % stratified-bootstrap
     intervals (``BOOTSTRAP_REPS`` resamples, seeded: the same scores give the same intervals)."""
     import warnings
 
     from rliable import library as rly
-    from rliable import metrics
 
     def aggregate(x):
-        return np.array([median(x), metrics.aggregate_iqm(x)])
+        return np.array([median(x), interquartile_mean(x)])
 
     if matrix.shape[0] == 1:  # one run per task: every stratified resample is the matrix itself
         mid, iqm = aggregate(matrix)
@@ -277,12 +285,20 @@ def controller_table(rows: list[dict], episodes: list[dict]) -> str:
         sat = " / ".join(f"{s:.1f}" for s in r["saturation_pct_per_motor"])
         lo, hi = episode_interval(episodes, r["controller"], r["scenario"])
         out.append(
-            f"| {r['scenario']} | {r['controller']} | {r['rmse_mm']:.2f} ± {r['rmse_mm_ci']:.2f} "
-            f"| {fmt_interval(r['rmse_vs_pd'], lo, hi)} | {r['max_mm']:.2f} ± {r['max_mm_ci']:.2f} "
+            f"| {r['scenario']} | {r['controller']} | {fmt_mean(r, 'rmse_mm', 2)} "
+            f"| {fmt_interval(r['rmse_vs_pd'], lo, hi)} | {fmt_mean(r, 'max_mm', 2)} "
             f"| {r['motor_rms_mrad']:.2f} | {tails_cell(r)} | {sat} | {r['slack_pct']:.1f} | {r['energy_J']:.0f} "
-            f"| {r['return']:.1f} ± {r['return_ci']:.1f} | {r['failed'] * r['episodes']:.0f}/{r['episodes']} |"
+            f"| {fmt_mean(r, 'return', 1)} | {r['failed'] * r['episodes']:.0f}/{r['episodes']} |"
         )
     return "\n".join(out) + "\n"
+
+
+def fmt_mean(row: dict, metric: str, digits: int) -> str:
+    """``mean ± half-width``; the mean alone where one episode gives no interval (a paper Example)."""
+    half = row[metric + "_ci"]
+    if not math.isfinite(half):
+        return f"{row[metric]:.{digits}f}"
+    return f"{row[metric]:.{digits}f} ± {half:.{digits}f}"
 
 
 def tails_cell(r: dict) -> str:
