@@ -56,6 +56,7 @@ from agents.evaluation.tracks import (  # noqa: F401 - re-exported: the command'
     Track,
     complete_cells,
     read_csv,
+    row_algorithm,
     seed0,
     write_csv,
 )
@@ -202,25 +203,36 @@ def study_name(track: Track, algo: str, seed: int, timesteps: int, episodes: int
     return f"leaderboard-{track.name}-{algo}-seed{seed}{off}"
 
 
-def cell_grid(track: Track, algo: str, seed: int, timesteps: int, episodes: int) -> dict[str, Any]:
-    """The study grid of one cell (stored with the study; a changed config file is a grid conflict)."""
-    config = (ROOT / CONFIG_DIR / f"{algo}.yaml").read_bytes()
-    return {
+def cell_grid(track: Track, row: str, seed: int, timesteps: int, episodes: int) -> dict[str, Any]:
+    """The study grid of one cell (stored with the study; a changed config file is a grid conflict). A tuned
+    row (``ppo-tuned``) trains its algorithm with its own file and names the row in the grid."""
+    config = (ROOT / CONFIG_DIR / f"{row}.yaml").read_bytes()
+    algo = row_algorithm(row)
+    grid = {
         "algos": [algo], "envs": [track.train_id], "seeds": [seed], "timesteps": timesteps, "episodes": episodes,
         "scenarios": list(track.eval_ids), "sets": [], "config_dir": CONFIG_DIR,
         "config_sha256": hashlib.sha256(config).hexdigest(), "track": track.name, "seed0": seed0(),
     }  # fmt: skip
+    if row != algo:
+        grid |= {"row": row, "config_file": f"{CONFIG_DIR}/{row}.yaml"}
+    return grid
+
+
+def grid_row(grid: dict[str, Any]) -> str:
+    """The leaderboard row of a cell's grid: its tuned row's name, else its algorithm."""
+    return grid.get("row", grid["algos"][0])
 
 
 def cell_command(grid: dict[str, Any], threads: int) -> str:
     """The exact commands that reproduce a cell: its training, then its evaluation."""
     from agents.study import train_argv
 
-    algo, env_id, seed = grid["algos"][0], grid["envs"][0], grid["seeds"][0]
-    train = ["python", "train.py", *train_argv((algo, env_id, seed), grid, Path("runs/leaderboard"), threads)]
+    algo, env_id, seed, row = grid["algos"][0], grid["envs"][0], grid["seeds"][0], grid_row(grid)
+    log_dir = "runs/leaderboard" + ("" if row == algo else f"/{row}")  # its own folder: the run names its algorithm
+    train = ["python", "train.py", *train_argv((algo, env_id, seed), grid, Path(log_dir), threads)]
     train = [a.replace(f"{ROOT}/", "") for a in train if a != "--no-progress"]
-    model = f"runs/leaderboard/{env_id}__{algo}__{seed}__*/best/best_model.zip"
-    evaluate = ["python", "-m", "agents.leaderboard", "evaluate", "--track", grid["track"], "--algo", algo,
+    model = f"{log_dir}/{env_id}__{algo}__{seed}__*/best/best_model.zip"
+    evaluate = ["python", "-m", "agents.leaderboard", "evaluate", "--track", grid["track"], "--algo", row,
                 "--seed", str(seed), "--episodes", str(grid["episodes"])]  # fmt: skip
     return f"{shlex.join(train)} && {shlex.join(evaluate)} --model {model}"
 
@@ -264,7 +276,7 @@ def make_cell_evaluation(track: Track, threads: int, cache_dir: Path = CACHE_DIR
         best = run_dir / "best" / "best_model.zip"
         model_path = best if best.is_file() else run_dir / "final_model.zip"
         figures = evaluate_model(model_path, track, grid["episodes"], grid["seed0"], cache_dir)
-        algo, seed = grid["algos"][0], grid["seeds"][0]
+        algo, seed = grid_row(grid), grid["seeds"][0]
         trial.set_user_attr("eval_seconds", round(time.time() - t0, 1))
         trial.set_user_attr("model_sha256", hashlib.sha256(model_path.read_bytes()).hexdigest())
         trial.set_user_attr("kept_model", keep_model(model_path, track, algo, seed, grid["timesteps"]))
@@ -373,7 +385,8 @@ def storage_rows(storage) -> tuple[list[dict], list[dict]]:
         grid = study.user_attrs.get("cprd_grid")
         if not grid or grid.get("track") not in TRACKS:
             continue
-        for (algo, _env, seed), t in collect(study, grid)["kept"].items():
+        for (_algo, _env, seed), t in collect(study, grid)["kept"].items():
+            algo = grid_row(grid)
             a = t.user_attrs
             meta = {"seed0": grid["seed0"], "train_seconds": a.get("train_seconds", ""), "host": a.get("host", ""),
                     "eval_seconds": a.get("eval_seconds", ""), "threads": a.get("threads", ""),
@@ -574,7 +587,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     st = sub.add_parser("status", help="every cell's state in the storage")
     for q in (run, ev, sm):
         q.add_argument("--track", required=True, help=f"one of {list(TRACKS)}")
-    run.add_argument("--algos", nargs="+", default=list(ALGOS), help=f"algorithms (default {' '.join(ALGOS)})")
+    run.add_argument("--algos", nargs="+", default=None,
+                     help=f"rows: algorithms or tuned files (default the track's: {' '.join(ALGOS)}, then its tuned)")
     run.add_argument("--seeds", default="0-4", help="training seeds (default 0-4, the protocol's)")
     run.add_argument("--timesteps", type=int, default=None, help="steps per cell (default: the track's budget)")
     for q in (run, ev):
@@ -616,13 +630,13 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 def check_run_args(args: argparse.Namespace, parse_seeds) -> None:
     from agents.training.algos import ALGOS as KNOWN
 
-    for algo in args.algos:
-        if algo not in KNOWN or not (ROOT / CONFIG_DIR / f"{algo}.yaml").is_file():
-            have = sorted(a for a in KNOWN if (ROOT / CONFIG_DIR / f"{a}.yaml").is_file())
-            raise LeaderboardError(f"--algos {algo!r}: valid: {have} (those with a file in {CONFIG_DIR})")
-    args.algos = list(dict.fromkeys(args.algos))
-    args.seeds = parse_seeds(args.seeds)
     track = TRACKS[args.track]
+    args.algos = list(dict.fromkeys(args.algos or track.rows))
+    for row in args.algos:
+        if row_algorithm(row) not in KNOWN or not (ROOT / CONFIG_DIR / f"{row}.yaml").is_file():
+            have = sorted(p.stem for p in (ROOT / CONFIG_DIR).glob("*.yaml") if row_algorithm(p.stem) in KNOWN)
+            raise LeaderboardError(f"--algos {row!r}: valid: {have} (those with a file in {CONFIG_DIR})")
+    args.seeds = parse_seeds(args.seeds)
     args.timesteps = track.timesteps if args.timesteps is None else args.timesteps
     for name, value, lo in (("--timesteps", args.timesteps, 1), ("--episodes", args.episodes, 1),
                             ("--threads", args.threads, 1), ("--heartbeat", args.heartbeat, 1)):  # fmt: skip
@@ -694,14 +708,14 @@ def status(url: str, results: Path = RESULTS_CSV) -> int:
     done = total = 0
     for track in TRACKS.values():
         recorded = recorded_cells(results, track, track.timesteps, EPISODES)
-        for algo in ALGOS:
+        for algo in track.rows:
             for seed in SEEDS:
                 state = cell_state(storage, track, algo, seed) if storage is not None else "-"
                 if (algo, seed) in recorded and not state.startswith("done"):
                     state = f"done (in {results.name})"
                 done += state.startswith("done")
                 total += 1
-                print(f"{track.name:10s} {algo:4s} seed {seed}: {state}")
+                print(f"{track.name:10s} {algo:9s} seed {seed}: {state}")
     print(f"{done}/{total} protocol cells done")
     return 0
 

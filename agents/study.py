@@ -208,10 +208,14 @@ def cell_of(trial) -> tuple[str, str, int] | None:
 
 
 def config_path(algo: str, grid: dict[str, Any]) -> Path:
-    """The config file of ``algo``'s cells: ``<grid["config_dir"]>/<algo>.yaml`` (relative to the repository
-    root), else ``configs/<algo>.yaml``."""
+    """The config file of ``algo``'s cells: ``grid["config_file"]`` when the grid names one (a leaderboard row
+    of its own file), else ``<grid["config_dir"]>/<algo>.yaml``, else ``configs/<algo>.yaml`` (relative to the
+    repository root)."""
+    root = Path(__file__).resolve().parents[1]
+    if grid.get("config_file"):
+        return root / grid["config_file"]
     folder = Path(grid.get("config_dir") or import_train().CONFIG_DIR)
-    return (folder if folder.is_absolute() else Path(__file__).resolve().parents[1] / folder) / f"{algo}.yaml"
+    return (folder if folder.is_absolute() else root / folder) / f"{algo}.yaml"
 
 
 def scaled_overrides(algo: str, env_id: str, timesteps: int | None, config_file: Path | None = None) -> list[str]:

@@ -49,10 +49,12 @@ def test_tracks_are_defined_once_and_the_protocol_page_states_them():
         assert [benchmark_scenario(t) for t in track.eval_ids] == list(ENV_IDS)
         ids = ", ".join(f"`{t}`" for t in track.eval_ids)
         assert f"| `{track.train_id}` | {track.timesteps} | {ids} |" in protocol, track.name
-    for algo in lb.ALGOS:  # each algorithm's own file, with no formulation of its own (the track's id has it)
-        config = yaml.safe_load((ROOT / lb.CONFIG_DIR / f"{algo}.yaml").read_text())
-        assert "env_kwargs" not in config["default"]
-        assert set(config) >= {"default", *(t.train_id for t in lb.TRACKS.values())}
+    for track in lb.TRACKS.values():  # each row's own file, with no formulation of its own (the track's id has it)
+        for row in track.rows:
+            config = yaml.safe_load((ROOT / lb.CONFIG_DIR / f"{row}.yaml").read_text())
+            assert "env_kwargs" not in config["default"] and set(config) >= {"default", track.train_id}, row
+            if row.startswith("ppo"):  # PPO stops at the end of a rollout: exactly the budget
+                assert track.timesteps % (config["default"]["n_envs"] * config["default"]["n_steps"]) == 0, row
 
 
 def test_the_committed_table_is_the_committed_csv():
@@ -210,8 +212,9 @@ def test_status_counts_the_cells_of_the_committed_table_on_a_fresh_storage(tmp_p
     )
     assert run("status", "--storage", f"sqlite:///{tmp_path}/fresh.db", "--results", str(table)) == 0
     out = capsys.readouterr().out
-    assert "structured sac  seed 0: done (in results.csv)" in out and "structured sac  seed 1: -" in out
-    assert out.rstrip().endswith("1/40 protocol cells done")
+    assert "structured sac       seed 0: done (in results.csv)" in out and "structured sac       seed 1: -" in out
+    assert "raw        ppo-tuned seed 4: -" in out and "structured ppo-tuned" not in out
+    assert out.rstrip().endswith("1/45 protocol cells done")
     assert not (tmp_path / "fresh.db").exists()  # a missing SQLite storage is not made by a look at it
 
 
@@ -271,7 +274,7 @@ def test_outside_models_need_one_per_protocol_seed_at_the_budget(tiny, capsys):
     "args, message",
     [
         (["run", "--track", "fast"], "--track 'fast': valid: ['structured', 'raw']"),
-        (["run", "--track", "raw", "--algos", "a2c"], "--algos 'a2c': valid: ['ppo', 'sac', 'td3', 'tqc']"),
+        (["run", "--track", "raw", "--algos", "a2c"], "'a2c': valid: ['ppo', 'ppo-tuned', 'sac', 'td3', 'tqc']"),
         (["run", "--track", "raw", "--seeds", "3-1"], "range 3-1 is empty"),
         (["run", "--track", "raw", "--timesteps", "0"], "--timesteps 0: must be >= 1"),
         (["submit", "--track", "raw"], "give --csv FILE or --model SEED=PATH"),
@@ -295,3 +298,27 @@ def test_the_performance_profile_reaches_the_worst_score_of_its_rows():
     assert profile_taus([np.array([[0.1, 0.9]])])[-1] == TAU_RANGE[1]
     taus = profile_taus([np.array([[0.5, 28.8]]), np.array([78.0])])
     assert taus[0] == TAU_RANGE[0] and taus[-1] >= 78.0 and len(taus) == 81
+
+
+def test_a_tuned_row_trains_its_algorithm_with_its_own_file_in_its_own_folder(tmp_path, monkeypatch):
+    """``ppo-tuned`` is a row of the raw track: PPO trained with ``ppo-tuned.yaml``; its cells, command and
+    results are named by the row, and the four algorithms' grids are unchanged by it (their stored studies
+    stay valid)."""
+    track = lb.TRACKS["raw"]
+    assert track.rows == (*lb.ALGOS, "ppo-tuned") and lb.TRACKS["structured"].rows == lb.ALGOS
+    assert "row" not in lb.cell_grid(track, "ppo", 0, 150_000, 50)
+    grid = lb.cell_grid(track, "ppo-tuned", 0, 150_000, 50)
+    assert grid["algos"] == ["ppo"] and grid["config_file"] == "configs/leaderboard/ppo-tuned.yaml"
+    train, evaluate = lb.cell_command(grid, 1).split(" && ")
+    assert "--algo ppo --env CPRD-Raw-Mix-v1" in train and "--config configs/leaderboard/ppo-tuned.yaml" in train
+    assert "--log-dir runs/leaderboard/ppo-tuned " in train and "--algo ppo-tuned" in evaluate
+    assert "runs/leaderboard/ppo-tuned/CPRD-Raw-Mix-v1__ppo__0__*/best/best_model.zip" in evaluate
+    monkeypatch.chdir(tmp_path)
+    url = f"sqlite:///{tmp_path}/lb.db"
+    cell = ["--track", "raw", "--algos", "ppo-tuned", "--seeds", "0", "--timesteps", "1500", "--episodes", "1"]
+    assert run("run", *cell, "--storage", url, "--runs-dir", str(tmp_path / "runs")) == 0
+    (config,) = glob.glob(str(tmp_path / "runs" / "studies" / "*" / "*" / "*" / "config.yaml"))
+    assert yaml.safe_load(Path(config).read_text())["n_steps"] == 125  # the tuned file's, not ppo.yaml's 250
+    results = tmp_path / "results.csv"
+    lb.export(url, results, tmp_path / "curves.csv", tmp_path / "classical.csv", Path("runs/leaderboard"))
+    assert {(r["algo"], r["track"]) for r in lb.read_csv(results)} == {("ppo-tuned", "raw")}

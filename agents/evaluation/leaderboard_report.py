@@ -21,7 +21,6 @@ from typing import Any
 import numpy as np
 
 from agents.evaluation.tracks import (
-    ALGOS,
     CLASSICAL_CSV,
     CLASSICAL_ROLES,
     CURVES_CSV,
@@ -366,7 +365,8 @@ def summary(results: Path, tables: dict[str, tuple[list, list]] | None = None) -
     if tables is None:
         tables = track_tables(rows, classical_bars(read_csv(Path(results).parent / CLASSICAL_CSV.name)))
     done = {t.name: len(complete_cells(rows, t, t.timesteps, EPISODES)) for t in TRACKS.values()}
-    lines = [f"Protocol cells in the table: {sum(done.values())} of {len(TRACKS) * len(ALGOS) * len(SEEDS)} "
+    cells = sum(len(t.rows) for t in TRACKS.values()) * len(SEEDS)
+    lines = [f"Protocol cells in the table: {sum(done.values())} of {cells} "
              f"({', '.join(f'{name} {n}' for name, n in done.items())}); scores are IQMs over training seeds "
              f"({HEADLINE_LEGEND}).", ""]  # fmt: skip
     for track in TRACKS.values():

@@ -31,6 +31,9 @@ class Track:
     :param eval_ids: the registered ids a cell is scored on, one per benchmark scenario, in the benchmark's
         order (each has the training id's formulation; the benchmark runs its scenario with it).
     :param summary: one line for the documentation.
+    :param tuned: the track's tuned rows beside :data:`ALGOS`: each a hyperparameter file
+        ``configs/leaderboard/<row>.yaml`` tuned with ``agents.tune`` for this track, its algorithm the name's
+        part before ``-`` (:func:`row_algorithm`).
     """
 
     name: str
@@ -38,6 +41,17 @@ class Track:
     timesteps: int
     eval_ids: tuple[str, ...]
     summary: str
+    tuned: tuple[str, ...] = ()
+
+    @property
+    def rows(self) -> tuple[str, ...]:
+        """The learned rows the track's grid runs: the four algorithms' files, then its tuned ones."""
+        return ALGOS + self.tuned
+
+
+def row_algorithm(row: str) -> str:
+    """The algorithm of a leaderboard row: ``ppo-tuned`` -> ``ppo`` (a row is its hyperparameter file's name)."""
+    return row.split("-", 1)[0]
 
 
 def _tracks() -> dict[str, Track]:
@@ -60,6 +74,7 @@ def _tracks() -> dict[str, Track]:
             tuple(ENV_IDS),
             "the scenario ids' own formulation: a Cartesian residual on the PD's reference every 10 ms, "
             "the full observation",
+            tuned=("ppo-tuned",),
         ),
     }
 
