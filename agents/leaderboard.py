@@ -501,17 +501,24 @@ def submit(args: argparse.Namespace) -> int:
     if args.csv is not None:
         rows = read_csv(args.csv)
         check_protocol(rows, track, f"--csv {args.csv}")
-        clash = {r["algo"] for r in rows} & {r["algo"] for r in read_csv(args.results) if r["source"] != "submitted"}
-        if clash:
-            raise LeaderboardError(f"--csv {args.csv}: algo name(s) {sorted(clash)} are the leaderboard's own rows")
+        check_name_free({r["algo"] for r in rows}, args.results, f"--csv {args.csv}")
         rows = [{**r, "source": "submitted"} for r in rows]
     else:
+        check_name_free({args.name}, args.results, "--name")
         models = parse_models(args.model, track)
         rows = model_rows(track, args.name, models, EPISODES, "submitted")
         check_protocol(rows, track, "--model")
     n = merge(args.results, COLUMNS, KEY, rows)
     print(f"{args.results}: {n} row(s) added or changed; run `python -m agents.leaderboard report` to redraw")
     return 0
+
+
+def check_name_free(names: set[str], results: Path, where: str) -> None:
+    """An outside result may not take a name of the leaderboard's own rows (every track's, run or not)."""
+    own = {row for t in TRACKS.values() for row in t.rows}
+    own |= {r["algo"] for r in read_csv(results) if r["source"] != "submitted"}
+    if names & own:
+        raise LeaderboardError(f"{where}: algo name(s) {sorted(names & own)} are the leaderboard's own rows")
 
 
 def parse_models(specs: list[str], track: Track) -> dict[int, Path]:
@@ -628,14 +635,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 
 def check_run_args(args: argparse.Namespace, parse_seeds) -> None:
-    from agents.training.algos import ALGOS as KNOWN
-
     track = TRACKS[args.track]
     args.algos = list(dict.fromkeys(args.algos or track.rows))
     for row in args.algos:
-        if row_algorithm(row) not in KNOWN or not (ROOT / CONFIG_DIR / f"{row}.yaml").is_file():
-            have = sorted(p.stem for p in (ROOT / CONFIG_DIR).glob("*.yaml") if row_algorithm(p.stem) in KNOWN)
-            raise LeaderboardError(f"--algos {row!r}: valid: {have} (those with a file in {CONFIG_DIR})")
+        if row not in track.rows:  # each a file of CONFIG_DIR and a known algorithm (the tests check)
+            raise LeaderboardError(f"--algos {row!r}: valid on the {track.name} track: {sorted(track.rows)}")
     args.seeds = parse_seeds(args.seeds)
     args.timesteps = track.timesteps if args.timesteps is None else args.timesteps
     for name, value, lo in (("--timesteps", args.timesteps, 1), ("--episodes", args.episodes, 1),

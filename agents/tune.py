@@ -55,7 +55,7 @@ from cprd_gym.experiments.cli import OneLineParser, check_output, command, int_i
 
 TUNE_SEED0 = 2_000_000
 TUNE_ATTR = "cprd_tune"
-FAILED_EPISODE_SCORE = 100.0  # x PD: above every leaderboard cell whose episodes all finished (the worst is 78x)
+FAILED_EPISODE_SCORE = 100.0  # x PD, at the least: a failed episode never ranks above a finished one
 NET_ARCHS = {"64-64": [64, 64], "256-256": [256, 256], "400-300": [400, 300]}
 
 
@@ -200,9 +200,10 @@ class TuningEvaluation:
 
 
 def episode_score(episode: dict[str, Any], pd_rmse_mm: float) -> float:
-    """RMSE / PD of a tuning episode; a failed one scores :data:`FAILED_EPISODE_SCORE`, since its RMSE covers only
-    the steps it ran and would favour a configuration that loses the camera early."""
-    return FAILED_EPISODE_SCORE if episode["failed"] else episode["rmse_mm"] / pd_rmse_mm
+    """RMSE / PD of a tuning episode; a failed one scores at least :data:`FAILED_EPISODE_SCORE`, since its RMSE
+    covers only the steps it ran and would favour a configuration that loses the camera early."""
+    ratio = episode["rmse_mm"] / pd_rmse_mm
+    return max(FAILED_EPISODE_SCORE, ratio) if episode["failed"] else ratio
 
 
 def report_callback(trial, evaluate, env_kwargs: dict[str, Any], every: int):
@@ -317,9 +318,24 @@ def validate(args: argparse.Namespace) -> dict[str, Any]:
     as_train.n_envs = None
     try:
         train.resolve_config(as_train, args.env)  # train.py's checks, e.g. a mixture's n_envs >= its members
-        return train.load_config(args.algo, args.env, args.config, args.set)
+        base = train.load_config(args.algo, args.env, args.config, args.set)
     except ValueError as exc:
         raise StudyError(str(exc)) from None
+    if args.algo == "ppo" and args.search == "algorithm":
+        check_track_rollouts(base)
+    return base
+
+
+def check_track_rollouts(base: dict[str, Any]) -> None:
+    """On a track, every sampled PPO rollout (``n_envs`` x :data:`TRACK_PPO_STEPS`) must divide the config's
+    budget and every minibatch the rollout."""
+    envs, budget = int(base.get("n_envs", 8)), int(base.get("n_timesteps", 100_000))
+    for steps in TRACK_PPO_STEPS:
+        rollout = envs * steps
+        if budget % rollout or any(rollout % b for b in TRACK_PPO_BATCHES):
+            raise StudyError(f"--config: n_envs {envs} with --search algorithm: PPO's rollouts of {TRACK_PPO_STEPS} "
+                             f"steps must divide n_timesteps {budget} and be divided by {TRACK_PPO_BATCHES}; "
+                             "use n_envs 12")  # fmt: skip
 
 
 def load_tune_study(storage, args: argparse.Namespace, base: dict[str, Any]):

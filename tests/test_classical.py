@@ -118,7 +118,7 @@ def test_the_fast_aggregates_equal_rliables_bit_for_bit():
         x = np.round(rng.random((runs_x, tasks)), 1)  # rounded: ties occur
         y = x.copy() if case % 5 == 0 else np.round(rng.random((runs_y, tasks)), 1)
         assert report.interquartile_mean(x) == metrics.aggregate_iqm(x)
-        assert improvement_probability(x, y) == pytest.approx(metrics.probability_of_improvement(x, y), abs=1e-15)
+        assert improvement_probability(x, y) == metrics.probability_of_improvement(x, y)
 
 
 def test_one_run_per_task_gives_rliables_degenerate_interval_without_resampling():

@@ -35,6 +35,7 @@ FIGURES = ("rmse_mm", "rmse_vs_pd", "rmse_vs_one", "rmse_vs_oracle", "saturation
 
 def test_tracks_are_defined_once_and_the_protocol_page_states_them():
     import cprd_gym  # noqa: F401
+    from agents.training.algos import ALGOS as ALGORITHMS
     from cprd_gym.envs.registration import registered_formulation
     from cprd_gym.task.formulation import DEFAULT_FORMULATION, benchmark_scenario
     from cprd_gym.task.scenarios import ENV_IDS
@@ -51,6 +52,7 @@ def test_tracks_are_defined_once_and_the_protocol_page_states_them():
         assert f"| `{track.train_id}` | {track.timesteps} | {ids} |" in protocol, track.name
     for track in lb.TRACKS.values():  # each row's own file, with no formulation of its own (the track's id has it)
         for row in track.rows:
+            assert lb.row_algorithm(row) in ALGORITHMS, row
             config = yaml.safe_load((ROOT / lb.CONFIG_DIR / f"{row}.yaml").read_text())
             assert "env_kwargs" not in config["default"] and set(config) >= {"default", track.train_id}, row
             if row.startswith("ppo"):  # PPO stops at the end of a rollout: exactly the budget
@@ -262,6 +264,8 @@ def test_outside_models_need_one_per_protocol_seed_at_the_budget(tiny, capsys):
     tmp, results = tiny
     model = glob.glob(str(tmp / "runs" / "studies" / "*" / "*" / "*" / "best" / "best_model.zip"))[0]
     specs = [f"{s}={model}" for s in lb.SEEDS]
+    assert run("submit", "--track", "structured", "--name", "ppo-tuned", "--model", *specs) == 2
+    assert "['ppo-tuned'] are the leaderboard's own rows" in capsys.readouterr().err  # a row of the raw track
     assert run("submit", "--track", "structured", "--name", "x", "--model", *specs[:4]) == 2
     assert "one model per training seed [0, 1, 2, 3, 4]" in capsys.readouterr().err
     assert run("submit", "--track", "structured", "--name", "x", "--model", *specs) == 2
@@ -274,7 +278,8 @@ def test_outside_models_need_one_per_protocol_seed_at_the_budget(tiny, capsys):
     "args, message",
     [
         (["run", "--track", "fast"], "--track 'fast': valid: ['structured', 'raw']"),
-        (["run", "--track", "raw", "--algos", "a2c"], "'a2c': valid: ['ppo', 'ppo-tuned', 'sac', 'td3', 'tqc']"),
+        (["run", "--track", "raw", "--algos", "a2c"], "raw track: ['ppo', 'ppo-tuned', 'sac', 'td3', 'tqc']"),
+        (["run", "--track", "structured", "--algos", "ppo-tuned"], "'ppo-tuned': valid on the structured track"),
         (["run", "--track", "raw", "--seeds", "3-1"], "range 3-1 is empty"),
         (["run", "--track", "raw", "--timesteps", "0"], "--timesteps 0: must be >= 1"),
         (["submit", "--track", "raw"], "give --csv FILE or --model SEED=PATH"),

@@ -493,12 +493,21 @@ def test_a_tune_worker_stopped_by_sigterm_fails_its_trial_at_once(tmp_path):
 
 def test_tune_for_a_track_samples_ppo_rollouts_that_divide_the_budget_of_the_track():
     """PPO stops at the end of a rollout: on a track every sampled rollout must end exactly at the budget."""
+    import optuna
     import yaml
 
     from agents import tune
     from agents.evaluation.tracks import TRACKS
 
-    systems = yaml.safe_load((ROOT / "configs" / "leaderboard" / "ppo.yaml").read_text())["default"]["n_envs"]
+    base = yaml.safe_load((ROOT / "configs" / "leaderboard" / "ppo.yaml").read_text())["default"]
+    trial = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0)).ask()
+    tune.trial_config(trial, base, "ppo", 1000, "algorithm")
+    assert list(trial.distributions["n_steps"].choices) == tune.TRACK_PPO_STEPS
+    assert list(trial.distributions["batch_size"].choices) == tune.TRACK_PPO_BATCHES
+    tune.check_track_rollouts(base)
+    with pytest.raises(tune.StudyError, match="n_envs 16 with --search algorithm"):
+        tune.check_track_rollouts({**base, "n_envs": 16})
+    systems = base["n_envs"]
     for track in TRACKS.values():
         for steps in tune.TRACK_PPO_STEPS:
             rollout = systems * steps
@@ -515,3 +524,5 @@ def test_a_failed_tuning_episode_scores_worse_than_any_finished_one():
     failed_early = {"failed": True, "rmse_mm": 1.0}
     assert tune.episode_score(finished, 10.0) == 3.0
     assert tune.episode_score(failed_early, 10.0) == tune.FAILED_EPISODE_SCORE > 3.0
+    assert tune.episode_score({"failed": True, "rmse_mm": 2000.0}, 10.0) == 200.0  # never above a finished 150x
+    assert tune.episode_score({"failed": False, "rmse_mm": 1500.0}, 10.0) == 150.0

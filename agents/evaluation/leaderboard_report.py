@@ -248,6 +248,8 @@ def improvement_probability(scores_x: np.ndarray, scores_y: np.ndarray) -> float
     Mann-Whitney U of ``x`` over ``y`` divided by the pairs, ties counting one half, averaged over tasks. The same
     values, computed in one array operation instead of a scipy call per task (the bootstrap calls it 5000
     times per pair)."""
+    if not (np.all(np.isfinite(scores_x)) and np.all(np.isfinite(scores_y))):
+        return math.nan  # as rliable's Mann-Whitney gives
     x, y = scores_x[:, None, :], scores_y[None, :, :]
     return float(np.mean((x > y) + 0.5 * (x == y), axis=(0, 1)).mean())
 
@@ -364,7 +366,8 @@ def summary(results: Path, tables: dict[str, tuple[list, list]] | None = None) -
     rows = read_csv(results)
     if tables is None:
         tables = track_tables(rows, classical_bars(read_csv(Path(results).parent / CLASSICAL_CSV.name)))
-    done = {t.name: len(complete_cells(rows, t, t.timesteps, EPISODES)) for t in TRACKS.values()}
+    done = {t.name: len({c for c in complete_cells(rows, t, t.timesteps, EPISODES) if c[0] in t.rows})
+            for t in TRACKS.values()}  # fmt: skip
     cells = sum(len(t.rows) for t in TRACKS.values()) * len(SEEDS)
     lines = [f"Protocol cells in the table: {sum(done.values())} of {cells} "
              f"({', '.join(f'{name} {n}' for name, n in done.items())}); scores are IQMs over training seeds "
