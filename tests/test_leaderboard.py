@@ -98,7 +98,7 @@ def test_a_fixed_example_run_once_is_a_classical_bar_for_any_episode_count():
     assert sorted(classical_scores(rows, 50)) == [("CPRD-Paper1-v0", "PD"), ("CPRD-Saturating-v0", "PD")]
 
 
-def test_a_row_with_failed_episodes_is_marked_and_never_a_tasks_leader():
+def test_a_row_with_failed_episodes_or_missing_seeds_is_never_a_tasks_leader():
     from agents.evaluation.leaderboard_report import headline_table, headroom_table
     from cprd_gym.task.formulation import benchmark_scenario
 
@@ -106,15 +106,17 @@ def test_a_row_with_failed_episodes_is_marked_and_never_a_tasks_leader():
     base = {"track": "structured", "timesteps": str(track.timesteps), "episodes": str(lb.EPISODES),
             "seed0": str(lb.seed0()), "source": "leaderboard run"}  # fmt: skip
     rows = [
-        {**base, "algo": algo, "seed": "0", "task": task, "rmse_vs_pd": score, "failures": fails}
+        {**base, "algo": algo, "seed": str(seed), "task": task, "rmse_vs_pd": score, "failures": fails}
         for task in track.eval_ids
-        for algo, score, fails in (("fails", "0.1", "50"), ("runs", "0.5", "0"))
+        for algo, score, fails, seeds in (("fails", "0.1", "50", lb.SEEDS), ("runs", "0.5", "0", lb.SEEDS),
+                                          ("two-seeds", "0.2", "0", (0, 1)))
+        for seed in seeds
     ]
     bars = {(benchmark_scenario(t), role): {"rmse_vs_pd": "1", "failures": "0", "episodes": "50", "controller": role}
             for t in track.eval_ids for role in lb.CLASSICAL_ROLES}  # fmt: skip
-    assert "| fails | " + " | ".join(["0.100 (1) failed 50/50"] * 5) in "\n".join(headline_table(track, rows, bars))
+    assert "| fails | " + " | ".join(["0.100 (5) failed 250/250"] * 5) in "\n".join(headline_table(track, rows, bars))
     leaders = [line.split(" | ")[1] for line in headroom_table(track, rows, bars)[2:]]
-    assert leaders == ["runs (0.500)"] * 5
+    assert leaders == ["runs (0.500)"] * 5  # not "fails" (failed episodes), not "two-seeds" (not all five seeds)
 
 
 def run(*args: str) -> int:

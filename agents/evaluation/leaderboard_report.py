@@ -39,7 +39,8 @@ HEADLINE_LEGEND = (
     "ended early, and their RMSE covers only the steps they ran"
 )
 LEADER_LEGEND = (
-    "the best algorithm is the lowest IQM among the rows with no failed episode on the task; best / one "
+    "the best algorithm is the lowest IQM among the rows with all five seeds and no failed episode on the task; "
+    "best / one "
     "tuning below 1: it beats the one-tuning controller; best / oracle above 1: the headroom left to the "
     "oracle"
 )
@@ -185,7 +186,8 @@ def headroom_table(track: Track, rows: list[dict[str, str]], bars: dict[tuple[st
            "(headroom) |", "|---|---|---|---|---|---|"]  # fmt: skip
     for task in track.eval_ids:
         scen = benchmark_scenario(task)
-        cand = [(m, label) for (label, t), (_, _, m) in est.items() if t == task and not failed[label, t][0]]
+        cand = [(m, label) for (label, t), (n, _, m) in est.items()
+                if t == task and n == len(SEEDS) and not failed[label, t][0]]  # fmt: skip
         one, oracle = bars.get((scen, "one tuning")), bars.get((scen, "oracle"))
         if not cand or one is None or oracle is None:
             continue
