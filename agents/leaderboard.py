@@ -186,12 +186,14 @@ def machine() -> str:
 
 
 def code_version() -> str:
-    """The repository's commit (``+dirty`` when the work tree differs), or ``unknown`` outside git."""
+    """The repository's commit (``+dirty`` when the work tree differs from it outside ``docs/leaderboard``, where
+    ``report`` writes the leaderboard's own results), or ``unknown`` outside git."""
     try:
         head = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], cwd=ROOT, capture_output=True, text=True,
                               check=True).stdout.strip()  # fmt: skip
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=ROOT,
-                               capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "--", ".",
+                                ":(exclude)docs/leaderboard"], cwd=ROOT, capture_output=True, text=True,
+                               check=True).stdout.strip()  # fmt: skip
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
     return head + ("+dirty" if dirty else "")

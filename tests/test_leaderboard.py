@@ -329,3 +329,24 @@ def test_a_tuned_row_trains_its_algorithm_with_its_own_file_in_its_own_folder(tm
     results = tmp_path / "results.csv"
     lb.export(url, results, tmp_path / "curves.csv", tmp_path / "classical.csv", Path("runs/leaderboard"))
     assert {(r["algo"], r["track"]) for r in lb.read_csv(results)} == {("ppo-tuned", "raw")}
+
+
+def test_the_code_version_is_dirty_for_code_changes_not_for_the_leaderboards_own_results(tmp_path, monkeypatch):
+    """A worker that ran ``report`` in its checkout changed docs/leaderboard only: its cells' code is the commit's."""
+
+    def git(*args: str) -> None:
+        subprocess.run(["git", "-c", "user.name=t", "-c", "user.email=t@t", *args], cwd=tmp_path, check=True,
+                       capture_output=True)  # fmt: skip
+
+    (tmp_path / "docs" / "leaderboard").mkdir(parents=True)
+    (tmp_path / "docs" / "leaderboard" / "results.csv").write_text("a\n")
+    (tmp_path / "train.py").write_text("x = 1\n")
+    git("init", "-q")
+    git("add", ".")
+    git("commit", "-qm", "c")
+    monkeypatch.setattr(lb, "ROOT", tmp_path)
+    clean = lb.code_version()
+    (tmp_path / "docs" / "leaderboard" / "results.csv").write_text("a\nb\n")
+    assert lb.code_version() == clean and "+" not in clean
+    (tmp_path / "train.py").write_text("x = 2\n")
+    assert lb.code_version() == clean + "+dirty"
