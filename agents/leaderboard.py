@@ -1,4 +1,4 @@
-"""The leaderboard: standard algorithms on two tracks, five training seeds per cell, beside the classical rows.
+"""The leaderboard: standard algorithms on two tracks, five training seeds each, beside the classical rows.
 
 ``python -m agents.leaderboard run --track structured|raw [--algos ...] [--seeds 0-4] [--storage URL]`` trains
 and evaluates the track's cells (algorithm x training seed) on the study machinery of :mod:`agents.study`
@@ -484,7 +484,8 @@ def model_timesteps(path: Path) -> int:
 
 def model_rows(track: Track, name: str, models: dict[int, Path], episodes: int, source: str,
                cache_dir: Path = CACHE_DIR, threads: int = 1) -> list[dict]:  # fmt: skip
-    """Evaluate one model per training seed; the results rows (the budget read from each zip)."""
+    """Evaluate one model per training seed; the results rows (the budget read from each zip,
+    :func:`recorded_budget`)."""
     rows = []
     for seed, path in sorted(models.items()):
         t0 = time.time()
@@ -493,8 +494,14 @@ def model_rows(track: Track, name: str, models: dict[int, Path], episodes: int, 
                 "host": socket.gethostname(), "machine": machine(), "date": time.strftime("%Y-%m-%d %H:%M UTC"),
                 "code": code_version(), "model": str(path), "source": source,
                 "model_sha256": hashlib.sha256(Path(path).read_bytes()).hexdigest()}  # fmt: skip
-        rows += cell_rows(track, name, seed, model_timesteps(path), figures, meta)
+        rows += cell_rows(track, name, seed, recorded_budget(track, model_timesteps(path)), figures, meta)
     return rows
+
+
+def recorded_budget(track: Track, steps: int) -> int:
+    """The step count a model's rows record: the track's budget when the model is within the protocol's
+    allowance of it (a last batch or rollout may overrun by at most 1 %), else the model's own."""
+    return track.timesteps if track.timesteps <= steps <= 1.01 * track.timesteps else steps
 
 
 def submit(args: argparse.Namespace) -> int:
@@ -537,7 +544,7 @@ def parse_models(specs: list[str], track: Track) -> dict[int, Path]:
         raise LeaderboardError(f"--model: one model per training seed {list(SEEDS)} is needed, got {sorted(models)}")
     for seed, path in models.items():
         steps = model_timesteps(path)
-        if not track.timesteps <= steps <= 1.01 * track.timesteps:  # a last batch or rollout may overrun a little
+        if recorded_budget(track, steps) != track.timesteps:
             raise LeaderboardError(f"--model {seed}={path}: trained for {steps} steps; the {track.name} track's "
                                    f"budget is {track.timesteps} (at most 1 % more)")  # fmt: skip
     return models
@@ -572,8 +579,8 @@ def evaluate_one(args: argparse.Namespace) -> int:
     if not path.is_file():
         raise LeaderboardError(f"--model {path}: no such file")
     rows = model_rows(track, args.algo, {args.seed: path}, args.episodes, "evaluate")
-    if args.out is not None:
-        write_csv(args.out, COLUMNS, rows)
+    if args.out is not None:  # merged: one file gathers the five seeds' evaluations for `submit --csv`
+        merge(args.out, COLUMNS, KEY, rows)
     for r in rows:
         print(f"{r['task']}: RMSE {r['rmse_mm']} mm, RMSE/PD {r['rmse_vs_pd']}, RMSE/one tuning {r['rmse_vs_one']}, "
               f"RMSE/oracle {r['rmse_vs_oracle']}, failures {r['failures']}/{r['episodes']}")  # fmt: skip
@@ -611,7 +618,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ev.add_argument("--algo", required=True, help="the row's name")
     ev.add_argument("--seed", type=int, required=True, help="the model's training seed")
     ev.add_argument("--model", nargs=1, required=True, help="saved model zip")
-    ev.add_argument("--out", type=Path, default=None, help="CSV file for the rows")
+    ev.add_argument("--out", type=Path, default=None, help="CSV file the rows are added to (one per seed and task)")
     sm.add_argument("--name", default=None, help="the row's algorithm name (with --model)")
     sm.add_argument("--csv", type=Path, default=None, help="CSV of the results' columns")
     sm.add_argument("--model", nargs="+", default=[], metavar="SEED=PATH", help="one model zip per training seed")

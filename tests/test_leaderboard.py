@@ -350,3 +350,10 @@ def test_the_code_version_is_dirty_for_code_changes_not_for_the_leaderboards_own
     assert lb.code_version() == clean and "+" not in clean
     (tmp_path / "train.py").write_text("x = 2\n")
     assert lb.code_version() == clean + "+dirty"
+
+
+def test_a_model_within_the_allowance_records_the_tracks_budget_so_its_rows_pass_the_protocol():
+    """The protocol lets a last rollout overrun by 1 %: such a model's rows must then be the protocol's."""
+    track = lb.TRACKS["raw"]
+    assert lb.recorded_budget(track, 150_000) == lb.recorded_budget(track, 151_500) == 150_000
+    assert lb.recorded_budget(track, 151_501) == 151_501 and lb.recorded_budget(track, 300) == 300

@@ -35,8 +35,8 @@ from agents.evaluation.tracks import (
 
 DIGEST_LINE = "Generated from `results.csv` sha256 "
 HEADLINE_LEGEND = (
-    'seeds in brackets; lower is better; 1 = PD; "failed F/N": F of the N evaluation episodes '
-    "ended early, and their RMSE covers only the steps they ran"
+    'seeds in brackets; lower is better; 1 = PD; "failed F/N": F of the N evaluation episodes (all seeds\' '
+    "together) ended early, and their RMSE covers only the steps they ran"
 )
 LEADER_LEGEND = (
     "the best algorithm is the lowest IQM among the rows with all five seeds and no failed episode on the task; "

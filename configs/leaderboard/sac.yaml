@@ -1,8 +1,8 @@
 # Leaderboard SAC: configs/sac.yaml's settings (the project's default agent) without its env_kwargs:
 # each track's training id carries the formulation (agents.leaderboard.TRACKS). Keyed by env id as in
 # rl-baselines3-zoo: `default` holds the algorithm's settings, an env-id entry updates them. The step
-# budget is the track's (train.py --timesteps), not n_timesteps. Not tuned for the leaderboard (its
-# protocol, docs/leaderboard/protocol.md, says why).
+# budget is the track's (train.py --timesteps), not n_timesteps. Not tuned for the leaderboard: the
+# settings tuned for the default formulation (docs/leaderboard/protocol.md, "Hyperparameters").
 default:
   n_timesteps: 150000
   n_envs: 6                # 2 systems per member of the three-member training mixtures
