@@ -2,10 +2,10 @@
 #   python -m agents.tune --study leaderboard-raw-ppo --algo ppo --env CPRD-Raw-Mix-v1
 #     --config configs/leaderboard/ppo.yaml --search algorithm --trials 20 --timesteps 60000 --episodes 10
 #     --evaluations 3 --threads 1 --out out/ppo-raw.yaml
-# (20 trials of at most 60 000 steps, 6 stopped early by the pruner, on the tuning seeds 2 000 000 + i; best trial 17, mean RMSE / PD 1.569 on its
-# 10 tuning episodes; the search space is agents.tune's ppo_space with the track's rollouts). The default entry
-# is that file's: the best trial's settings with ppo.yaml's budget (the track's 150 000 steps, exactly 100
-# rollouts of 12 x 125), eval and checkpoint periods.
+# (20 trials of at most 60 000 steps, 6 stopped early by the pruner, on the tuning seeds 2 000 000 + i;
+# best trial 17, mean RMSE / PD 1.569 on its 10 tuning episodes; the search space is agents.tune's ppo_space
+# with the track's rollouts). The default entry is that file's: the best trial's settings with ppo.yaml's
+# budget (the track's 150 000 steps, exactly 100 rollouts of 12 x 125), eval and checkpoint periods.
 default:
   n_timesteps: 150000
   n_envs: 12
