@@ -35,14 +35,13 @@ from agents.evaluation.tracks import (
 
 DIGEST_LINE = "Generated from `results.csv` sha256 "
 HEADLINE_LEGEND = (
-    'seeds in brackets; lower is better; 1 = PD; "failed F/N": F of the N evaluation episodes (all seeds\' '
+    'seeds in brackets; lower is better; 1 = PD; "failed F/N": F of the N evaluation episodes (all seeds '
     "together) ended early, and their RMSE covers only the steps they ran"
 )
 LEADER_LEGEND = (
     "the best algorithm is the lowest IQM among the rows with all five seeds and no failed episode on the task; "
-    "best / one "
-    "tuning below 1: it beats the one-tuning controller; best / oracle above 1: the headroom left to the "
-    "oracle"
+    "best / one tuning below 1: it beats the one-tuning controller; best / oracle above 1: the headroom left to "
+    "the oracle"
 )
 SUMMARY_BEGIN = "<!-- leaderboard summary: written by python -m agents.leaderboard report -->"
 SUMMARY_END = "<!-- end of the leaderboard summary -->"
