@@ -208,7 +208,8 @@ def study_name(track: Track, algo: str, seed: int, timesteps: int, episodes: int
 def cell_grid(track: Track, row: str, seed: int, timesteps: int, episodes: int) -> dict[str, Any]:
     """The study grid of one cell (stored with the study; a changed config file is a grid conflict). A tuned
     row (``ppo-tuned``) trains its algorithm with its own file and names the row in the grid."""
-    config = (ROOT / CONFIG_DIR / f"{row}.yaml").read_bytes()
+    config_file = f"{CONFIG_DIR}/{row}.yaml"
+    config = (ROOT / config_file).read_bytes()
     algo = row_algorithm(row)
     grid = {
         "algos": [algo], "envs": [track.train_id], "seeds": [seed], "timesteps": timesteps, "episodes": episodes,
@@ -216,7 +217,7 @@ def cell_grid(track: Track, row: str, seed: int, timesteps: int, episodes: int) 
         "config_sha256": hashlib.sha256(config).hexdigest(), "track": track.name, "seed0": seed0(),
     }  # fmt: skip
     if row != algo:
-        grid |= {"row": row, "config_file": f"{CONFIG_DIR}/{row}.yaml"}
+        grid |= {"row": row, "config_file": config_file}
     return grid
 
 
@@ -387,15 +388,14 @@ def storage_rows(storage) -> tuple[list[dict], list[dict]]:
         grid = study.user_attrs.get("cprd_grid")
         if not grid or grid.get("track") not in TRACKS:
             continue
+        track, algo = TRACKS[grid["track"]], grid_row(grid)
         for (_algo, _env, seed), t in collect(study, grid)["kept"].items():
-            algo = grid_row(grid)
             a = t.user_attrs
             meta = {"seed0": grid["seed0"], "train_seconds": a.get("train_seconds", ""), "host": a.get("host", ""),
                     "eval_seconds": a.get("eval_seconds", ""), "threads": a.get("threads", ""),
                     "machine": a.get("machine", ""), "date": a.get("date", ""), "code": a.get("code", ""),
                     "model": a.get("kept_model", ""), "model_sha256": a.get("model_sha256", ""),
                     "source": "leaderboard run", "command": a.get("command", "")}  # fmt: skip
-            track = TRACKS[grid["track"]]
             rows += cell_rows(track, algo, seed, grid["timesteps"], a["figures"], meta)
             for step, ratio, score in a.get("curve", []):
                 curves.append({"track": track.name, "algo": algo, "seed": seed, "timesteps": grid["timesteps"],

@@ -56,6 +56,7 @@ from cprd_gym.experiments.cli import OneLineParser, check_output, command, int_i
 TUNE_SEED0 = 2_000_000
 TUNE_ATTR = "cprd_tune"
 FAILED_EPISODE_SCORE = 100.0  # x PD, at the least: a failed episode never ranks above a finished one
+DEFAULT_ENVS, DEFAULT_TIMESTEPS = 8, 100_000  # a config's n_envs and n_timesteps where it sets none
 NET_ARCHS = {"64-64": [64, 64], "256-256": [256, 256], "400-300": [400, 300]}
 
 
@@ -164,8 +165,8 @@ def trial_config(trial, base: dict[str, Any], algo: str, timesteps: int | None, 
         config["eval_freq"] = min(int(config.get("eval_freq", 10_000)), timesteps)
         if "learning_starts" in config:
             config["learning_starts"] = min(int(config["learning_starts"]), max(1, timesteps // 2))
-    config.setdefault("n_envs", 8)
-    config.setdefault("n_timesteps", 100_000)
+    config.setdefault("n_envs", DEFAULT_ENVS)
+    config.setdefault("n_timesteps", DEFAULT_TIMESTEPS)
     return config
 
 
@@ -329,7 +330,7 @@ def validate(args: argparse.Namespace) -> dict[str, Any]:
 def check_track_rollouts(base: dict[str, Any]) -> None:
     """On a track, every sampled PPO rollout (``n_envs`` x :data:`TRACK_PPO_STEPS`) must divide the config's
     budget and every minibatch the rollout."""
-    envs, budget = int(base.get("n_envs", 8)), int(base.get("n_timesteps", 100_000))
+    envs, budget = int(base.get("n_envs", DEFAULT_ENVS)), int(base.get("n_timesteps", DEFAULT_TIMESTEPS))
     for steps in TRACK_PPO_STEPS:
         rollout = envs * steps
         if budget % rollout or any(rollout % b for b in TRACK_PPO_BATCHES):

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.evaluation.report import interquartile_mean as iqm
 from agents.evaluation.tracks import (
     CLASSICAL_CSV,
     CLASSICAL_ROLES,
@@ -61,13 +62,6 @@ def groups_of(rows: list[dict[str, str]], track: Track) -> dict[str, dict[str, d
         if r["track"] == track.name:
             out.setdefault(group_label(r, track), {}).setdefault(r["task"], {})[int(r["seed"])] = r
     return out
-
-
-def iqm(values: list[float]) -> float:
-    """The interquartile mean (rliable's: the mean of the middle 50 %, scipy's trim_mean at 25 %)."""
-    from agents.evaluation.report import interquartile_mean
-
-    return interquartile_mean(np.asarray(values, dtype=np.float64))
 
 
 def point_estimates(rows: list[dict[str, str]], track: Track) -> dict[tuple[str, str], tuple[int, float, float]]:
